@@ -1,0 +1,433 @@
+"""The ``gwac`` command line.
+
+Every command that takes a scenario takes a file (``.yaml``, ``.yml``, ``.json``) or the name
+of a built-in scenario (``gwac scenarios`` lists them). Bad input prints one line naming the
+file, the field and the problem, and exits with status 2; an unreachable goal or a blocked run
+is a status, reported in plain words with exit status 3.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+from . import __version__
+from .errors import ScenarioError
+
+EXIT_OK = 0
+EXIT_BAD_INPUT = 2
+EXIT_NO_RESULT = 3
+
+
+class _Fail(Exception):
+    """A one-line user-facing failure with an exit status."""
+
+    def __init__(self, message: str, status: int = EXIT_BAD_INPUT):
+        super().__init__(message)
+        self.status = status
+
+
+# --------------------------------------------------------------------------------------
+# helpers
+
+
+def _load(source: str):
+    from .scenario import load_scenario
+
+    return load_scenario(source)
+
+
+def _write_json(path: str, data: Any) -> None:
+    try:
+        Path(path).write_text(json.dumps(data, indent=1) + "\n")
+    except OSError as exc:
+        raise _Fail(f"{path}: cannot write ({exc.strerror})") from None
+
+
+def _check_out(path: str | None, suffixes: tuple[str, ...], option: str) -> None:
+    """Check an output path before long work starts."""
+    if path is None:
+        return
+    p = Path(path)
+    if p.suffix.lower() not in suffixes:
+        raise _Fail(f"{path}: {option} must end in {' or '.join(suffixes)}")
+    if p.parent and not p.parent.exists():
+        raise _Fail(f"{path}: {option}: folder {str(p.parent)!r} does not exist")
+
+
+def _progress_factory(args) -> Callable[[int, str], Any] | None:
+    """A progress bar maker when stderr is a terminal and not --quiet, else None."""
+    if getattr(args, "quiet", False) or not sys.stderr.isatty():
+        return None
+    from .progress import make_progress
+
+    return make_progress
+
+
+def _echo(args, text: str = "") -> None:
+    if not getattr(args, "quiet", False):
+        print(text)
+
+
+def _ga_overrides(args, scn):
+    """GAConfig from the scenario with the CLI flags applied."""
+    changes: dict[str, Any] = {}
+    for flag, name in (("population", "population"), ("generations", "generations"),
+                       ("stall", "stall_generations")):
+        value = getattr(args, flag, None)
+        if value is not None:
+            changes[name] = value
+    for op in ("crossover", "mutation", "repair", "gene_inversion", "block_inversion"):
+        value = getattr(args, op, None)
+        if value is not None:
+            from .scenario import Rate
+
+            changes[op] = Rate(generation=value[0], individual=value[1])
+    if not changes:
+        return scn.planner.ga
+    from pydantic import ValidationError
+
+    from .scenario import GAConfig
+
+    data = scn.planner.ga.model_dump()
+    data.update({k: (v.model_dump() if hasattr(v, "model_dump") else v)
+                 for k, v in changes.items()})
+    try:
+        return GAConfig.model_validate(data)
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        field = ".".join(str(p) for p in err["loc"])
+        raise _Fail(f"--{field.split('.')[0].replace('_', '-')}: {err['msg']}") from None
+
+
+# --------------------------------------------------------------------------------------
+# commands
+
+
+def cmd_validate(args) -> int:
+    scn = _load(args.file)
+    from .geometry import enlarge_all
+
+    polys = enlarge_all(scn)
+    n_vert = sum(len(p) for p in polys)
+    name = f" {scn.name!r}" if scn.name else ""
+    x0, y0, x1, y1 = scn.world
+    print(
+        f"OK: {args.file}: scenario{name}, world {x1 - x0:g} x {y1 - y0:g} m, "
+        f"{len(scn.static_obstacles)} static obstacles ({n_vert} enlarged vertices, "
+        f"{scn.enlarge} margin {scn.margin:g}), {len(scn.dynamic_obstacles)} moving obstacles"
+    )
+    return EXIT_OK
+
+
+def cmd_schema(args) -> int:
+    from .scenario import scenario_json_schema
+
+    print(json.dumps(scenario_json_schema(), indent=1))
+    return EXIT_OK
+
+
+def cmd_scenarios(args) -> int:
+    from .scenario import builtin_names, load_scenario
+
+    for name in builtin_names():
+        scn = load_scenario(name)
+        print(f"{name:8s} {len(scn.static_obstacles):3d} static, "
+              f"{len(scn.dynamic_obstacles):2d} moving  {scn.name or ''}")
+    return EXIT_OK
+
+
+def cmd_graph(args) -> int:
+    scn = _load(args.file)
+    _check_out(args.out, (".json",), "--out")
+    from .visibility import build_visibility
+
+    graph = build_visibility(scn)
+    feasible = int((graph.A >= 0).sum() // 2)
+    _echo(args, f"{args.file}: {graph.n_vertices} vertices + start + goal, "
+                f"{feasible} feasible segments")
+    if args.out:
+        _write_json(args.out, graph.to_dict())
+        _echo(args, f"wrote {args.out}")
+    else:
+        print(json.dumps(graph.to_dict()))
+    return EXIT_OK
+
+
+def _plan_summary(scn, graph, result, exact) -> list[str]:
+    rows = [
+        ("Search space (number of vertices)", f"{graph.n_vertices}"),
+        ("Number of static obstacles", f"{len(scn.static_obstacles)}"),
+        ("Number of dynamic obstacles", f"{len(scn.dynamic_obstacles)}"),
+        ("Method", result.method + (f" (seed {result.extra['seed']})"
+                                    if "seed" in result.extra else "")),
+        ("Status", result.status.value),
+        ("Best chromosome" if result.method == "ga" else "Path (nodes)",
+         "[" + " ".join(str(v) for v in result.vertices) + "]"),
+        ("Path length (m)", f"{result.length:.4f}" if result.ok else "-"),
+        ("Computation time (s)", f"{result.compute_time_s:.6f}"),
+    ]
+    if "first_feasible_generation" in result.extra:
+        rows.append(("First feasible / best generation",
+                     f"{result.extra['first_feasible_generation']} / "
+                     f"{result.extra['best_generation']}"))
+    if exact is not None and exact is not result:
+        ratio = (result.length / exact.length if result.ok and exact.ok and exact.length > 0
+                 else float("nan"))
+        rows.append(("Exact optimum (m)", f"{exact.length:.4f}" if exact.ok else "no path"))
+        rows.append(("Ratio to optimum", f"{ratio:.6f}" if ratio == ratio else "-"))
+    width = max(len(r[0]) for r in rows)
+    return [f"{k:<{width}}  {v}" for k, v in rows]
+
+
+def cmd_plan(args) -> int:
+    scn = _load(args.file)
+    _check_out(args.out, (".json",), "--out")
+    _check_out(args.plot, (".png", ".svg", ".pdf"), "--plot")
+    _check_out(args.convergence, (".png", ".svg", ".pdf"), "--convergence")
+    from .plan import plan, plan_exact
+    from .visibility import build_visibility
+
+    method = args.method or scn.planner.method
+    seed = scn.planner.seed if args.seed is None else args.seed
+    ga = _ga_overrides(args, scn)
+    graph = build_visibility(scn)
+    progress = None
+    bar = None
+    maker = _progress_factory(args)
+    if method == "ga" and maker is not None:
+        bar = maker(ga.generations, "GA generations")
+        progress = bar.update
+    try:
+        result = plan(scn, method, seed=seed, ga=ga, graph=graph, progress=progress)
+    finally:
+        if bar is not None:
+            bar.close()
+    exact = result if method == "exact" else plan_exact(graph)
+    data = result.to_dict()
+    if method != "exact":
+        data["optimum_length"] = float(exact.length) if exact.ok else None
+    for line in _plan_summary(scn, graph, result, exact):
+        _echo(args, line)
+    if args.out:
+        _write_json(args.out, data)
+        _echo(args, f"wrote {args.out}")
+    if args.plot:
+        from .plotting import plot_plan, save_figure
+
+        save_figure(lambda ax: plot_plan(scn, result, ax=ax, graph=graph,
+                                         node_numbers=args.node_numbers), args.plot)
+        _echo(args, f"wrote {args.plot}")
+    if args.convergence:
+        if "history" not in result.extra:
+            raise _Fail("--convergence needs --method ga (the exact planner has no history)")
+        from .plotting import plot_convergence, save_figure
+
+        save_figure(lambda ax: plot_convergence(result.extra["history"], ax=ax),
+                    args.convergence)
+        _echo(args, f"wrote {args.convergence}")
+    if not result.ok:
+        if result.status.value == "no_path":
+            print(f"{args.file}: no collision-free path from start to goal "
+                  f"(the goal is unreachable among the enlarged obstacles)", file=sys.stderr)
+        else:
+            print(f"{args.file}: the GA found no feasible path; the best infeasible "
+                  f"chromosome is reported", file=sys.stderr)
+        return EXIT_NO_RESULT
+    return EXIT_OK
+
+
+def cmd_simulate(args) -> int:
+    scn = _load(args.file)
+    _check_out(args.out, (".json",), "--out")
+    _check_out(args.plot, (".png", ".svg", ".pdf"), "--plot")
+    _check_out(args.animate, (".gif", ".mp4"), "--animate")
+    from .simulate import simulate, summary_lines
+
+    if args.sensing_period is not None:
+        if not args.sensing_period > 0:
+            raise _Fail(f"--sensing-period: must be > 0 (got {args.sensing_period:g})")
+        dyn = scn.planner.dynamic.model_copy(update={"sensing_period": args.sensing_period})
+        scn = scn.with_planner(dynamic=dyn)
+    method = args.method or scn.planner.method
+    seed = scn.planner.seed if args.seed is None else args.seed
+    ga = _ga_overrides(args, scn)
+    run = simulate(scn, method=method, seed=seed, ga=ga)
+    for line in summary_lines(scn, run):
+        _echo(args, line)
+    if args.out:
+        _write_json(args.out, run.to_dict())
+        _echo(args, f"wrote {args.out}")
+    if args.plot:
+        from .plotting import plot_run, save_figure
+
+        save_figure(lambda ax: plot_run(scn, run, ax=ax), args.plot)
+        _echo(args, f"wrote {args.plot}")
+    if args.animate:
+        from .plotting import animate_run
+
+        animate_run(scn, run, args.animate)
+        _echo(args, f"wrote {args.animate}")
+    if run.status != "reached":
+        print(f"{args.file}: the robot did not reach the goal: {run.status} "
+              f"({run.reason})", file=sys.stderr)
+        return EXIT_NO_RESULT
+    return EXIT_OK
+
+
+def cmd_generate(args) -> int:
+    _check_out(args.out, (".yaml", ".yml", ".json"), "--out")
+    from .generate import generate_scene
+    from .scenario import save_scenario
+
+    if args.obstacles is not None and args.obstacles < 1:
+        raise _Fail(f"--obstacles: must be >= 1 (got {args.obstacles})")
+    if args.moving is not None and args.moving < 0:
+        raise _Fail(f"--moving: must be >= 0 (got {args.moving})")
+    scn = generate_scene(args.like, n_obstacles=args.obstacles, n_moving=args.moving,
+                         seed=args.seed)
+    try:
+        save_scenario(scn, args.out)
+    except OSError as exc:
+        raise _Fail(f"{args.out}: cannot write ({exc.strerror})") from None
+    _echo(args, f"wrote {args.out}: {len(scn.static_obstacles)} static, "
+                f"{len(scn.dynamic_obstacles)} moving obstacles (like {args.like}, "
+                f"seed {args.seed})")
+    return EXIT_OK
+
+
+def cmd_demo(args) -> int:
+    from .demo import run_demo
+
+    run_demo(args.out, quiet=args.quiet, progress=_progress_factory(args))
+    return EXIT_OK
+
+
+# --------------------------------------------------------------------------------------
+# parser
+
+
+def _rate(text: str) -> tuple[float, float]:
+    try:
+        parts = [float(p) for p in text.replace("/", ",").split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected GEN,IND probabilities such as 0.7,0.6 (got {text!r})") from None
+    if len(parts) != 2 or not all(0.0 <= p <= 1.0 for p in parts):
+        raise argparse.ArgumentTypeError(
+            f"expected two probabilities in [0, 1] such as 0.7,0.6 (got {text!r})")
+    return parts[0], parts[1]
+
+
+def _add_ga_flags(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("GA settings (override planner.ga of the file)")
+    g.add_argument("--population", type=int, metavar="N", help="population size (default 30)")
+    g.add_argument("--generations", type=int, metavar="G",
+                   help="number of generations (default 100)")
+    g.add_argument("--stall", type=int, metavar="G",
+                   help="stop after G generations without improvement")
+    for op, default in (("crossover", "0.7,0.6"), ("mutation", "0.4,0.3"),
+                        ("repair", "0.85,0.8"), ("gene-inversion", "0.1,0.05"),
+                        ("block-inversion", "0.05,0.5")):
+        g.add_argument(f"--{op}", type=_rate, metavar="GEN,IND", dest=op.replace("-", "_"),
+                       help=f"{op} probabilities per generation and per individual "
+                            f"(default {default})")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``gwac`` (exposed for documentation and tests)."""
+    parser = argparse.ArgumentParser(
+        prog="gwac",
+        description="Mobile-robot path planning among static and moving polygon obstacles "
+                    "(the GWAC planner: GA + Dijkstra off-line, wait/accelerate/maneuver "
+                    "on-line).",
+        epilog="Scenario arguments take a file or a built-in name (see 'gwac scenarios').",
+    )
+    parser.add_argument("--version", action="version", version=f"gwac {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+
+    def add(name: str, func, help_: str) -> argparse.ArgumentParser:
+        p = sub.add_parser(name, help=help_, description=help_)
+        p.set_defaults(func=func)
+        return p
+
+    p = add("validate", cmd_validate, "check a scenario file and summarise it")
+    p.add_argument("file", metavar="FILE", help="scenario file or built-in name")
+
+    add("schema", cmd_schema, "print the JSON Schema of the scenario format")
+    add("scenarios", cmd_scenarios, "list the built-in scenarios")
+
+    p = add("graph", cmd_graph, "write the visibility graph and the paper's matrices A and B")
+    p.add_argument("file", metavar="FILE", help="scenario file or built-in name")
+    p.add_argument("--out", metavar="FILE.json", help="write the graph JSON here (else stdout)")
+    p.add_argument("--quiet", action="store_true", help="print nothing but errors")
+
+    p = add("plan", cmd_plan, "plan the global path (GA by default, or exact Dijkstra)")
+    p.add_argument("file", metavar="FILE", help="scenario file or built-in name")
+    p.add_argument("--method", choices=("ga", "exact"), help="planner (default: the file's)")
+    p.add_argument("--seed", type=int, metavar="S", help="random seed (default: the file's)")
+    p.add_argument("--out", metavar="FILE.json", help="write the plan JSON here")
+    p.add_argument("--plot", metavar="FILE.png", help="draw the scene and the path")
+    p.add_argument("--node-numbers", action="store_true", help="label nodes in --plot")
+    p.add_argument("--convergence", metavar="FILE.png",
+                   help="draw the GA's minimum and mean fitness per generation")
+    p.add_argument("--quiet", action="store_true", help="no summary and no progress bar")
+    _add_ga_flags(p)
+
+    p = add("simulate", cmd_simulate,
+            "plan, then drive the robot through the moving obstacles and audit the run")
+    p.add_argument("file", metavar="FILE", help="scenario file or built-in name")
+    p.add_argument("--method", choices=("ga", "exact"), help="global planner")
+    p.add_argument("--seed", type=int, metavar="S", help="random seed (default: the file's)")
+    p.add_argument("--sensing-period", type=float, metavar="S",
+                   help="sensing period in seconds (default 0.1)")
+    p.add_argument("--out", metavar="FILE.json", help="write the run JSON here")
+    p.add_argument("--plot", metavar="FILE.png", help="draw the executed run")
+    p.add_argument("--animate", metavar="FILE.gif", help="animate the run (.gif, or .mp4 "
+                                                         "when ffmpeg is present)")
+    p.add_argument("--quiet", action="store_true", help="no summary and no progress bar")
+    _add_ga_flags(p)
+
+    p = add("generate", cmd_generate, "write a random scene like the paper's environments")
+    p.add_argument("--like", choices=("env1", "env2"), default="env1",
+                   help="kind of scene (default env1)")
+    p.add_argument("--obstacles", type=int, metavar="N", help="number of static obstacles")
+    p.add_argument("--moving", type=int, metavar="M", help="number of moving obstacles")
+    p.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default 0)")
+    p.add_argument("--out", required=True, metavar="FILE.yaml", help="scenario file to write")
+    p.add_argument("--quiet", action="store_true", help="print nothing but errors")
+
+    p = add("demo", cmd_demo,
+            "plan and simulate the built-in Environment 1; write figures, animation, run.json")
+    p.add_argument("--out", default="gwac-demo", metavar="DIR",
+                   help="output folder (default gwac-demo)")
+    p.add_argument("--quiet", action="store_true", help="no summary and no progress bar")
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``gwac`` command line; returns the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return EXIT_OK
+    try:
+        return int(args.func(args) or 0)
+    except ScenarioError as exc:
+        print(f"gwac: error: {exc.message}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except _Fail as exc:
+        print(f"gwac: error: {exc}", file=sys.stderr)
+        return exc.status
+    except KeyboardInterrupt:  # pragma: no cover - interactive
+        print("gwac: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

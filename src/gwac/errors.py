@@ -1,0 +1,57 @@
+"""Exceptions raised by gwac.
+
+Algorithmic outcomes (no path, blocked, timeout) are *statuses* in result objects, never
+exceptions. Exceptions are for misuse and bad input.
+"""
+
+from __future__ import annotations
+
+__all__ = ["GwacError", "ScenarioError", "NoPathError"]
+
+
+class GwacError(Exception):
+    """Base class of every gwac exception."""
+
+
+class ScenarioError(GwacError, ValueError):
+    """A scenario (or other input file) is unreadable or invalid.
+
+    Parameters
+    ----------
+    problem : str
+        What is wrong, in plain words.
+    field : str, optional
+        Dotted path of the offending field, e.g. ``robot.sensor_range`` or
+        ``static_obstacles[2]``.
+    source : str, optional
+        The file (or built-in scenario name) the data came from.
+
+    Examples
+    --------
+    >>> str(ScenarioError("must be > 0", field="robot.speed", source="scene.yaml"))
+    'scene.yaml: robot.speed: must be > 0'
+    """
+
+    def __init__(self, problem: str, field: str | None = None, source: str | None = None):
+        self.problem = problem
+        self.field = field
+        self.source = source
+        super().__init__(self.message)
+
+    @property
+    def message(self) -> str:
+        """The one-line message: ``source: field: problem``."""
+        parts = [p for p in (self.source, self.field) if p]
+        return ": ".join([*parts, self.problem])
+
+    def with_source(self, source: str) -> ScenarioError:
+        """Return a copy of this error that names ``source`` as its file."""
+        return ScenarioError(self.problem, field=self.field, source=source)
+
+    def __str__(self) -> str:  # pragma: no cover - trivial
+        return self.message
+
+
+class NoPathError(GwacError):
+    """Raised only by helpers that must return a path and cannot (the planners return a
+    status instead)."""

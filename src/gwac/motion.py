@@ -1,0 +1,91 @@
+"""Ground-truth motion of moving obstacles: the legs of the scenario as timed pieces.
+
+An obstacle does not exist before ``appear``. From then its reference point moves from
+``start`` along its legs at constant velocity; after the last leg it stands still forever.
+The simulator uses this to produce what the robot senses; the audit uses it to check runs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .scenario import DynamicObstacle
+
+__all__ = ["Track", "track_of"]
+
+
+@dataclass(frozen=True)
+class Track:
+    """Piecewise-linear motion of one obstacle's reference point.
+
+    Attributes
+    ----------
+    appear : float
+        Time it appears.
+    t0 : ndarray, shape (k,)
+        Start time of each piece (``t0[0] == appear``); the last piece lasts forever.
+    p0 : ndarray, shape (k, 2)
+        Reference point at ``t0``.
+    v : ndarray, shape (k, 2)
+        Velocity during each piece (the last one is zero).
+    shape : ndarray, shape (m, 2)
+        The obstacle's polygon relative to its reference point.
+    """
+
+    appear: float
+    t0: np.ndarray
+    p0: np.ndarray
+    v: np.ndarray
+    shape: np.ndarray
+
+    def exists(self, t: float) -> bool:
+        """True once the obstacle has appeared."""
+        return t >= self.appear
+
+    def piece(self, t: float) -> int:
+        """Index of the piece in force at time ``t`` (>= appear)."""
+        return int(np.searchsorted(self.t0, t, side="right") - 1)
+
+    def position(self, t: float) -> np.ndarray:
+        """Reference point at time ``t`` (``t`` before ``appear`` gives the start point)."""
+        k = max(self.piece(t), 0)
+        return self.p0[k] + self.v[k] * max(t - self.t0[k], 0.0)
+
+    def velocity(self, t: float) -> np.ndarray:
+        """Velocity at time ``t`` (zero before it appears and after its last leg)."""
+        if t < self.appear:
+            return np.zeros(2)
+        return self.v[self.piece(t)].copy()
+
+    def polygon(self, t: float) -> np.ndarray:
+        """The occupied polygon at time ``t``."""
+        return self.shape + self.position(t)
+
+    def breakpoints(self, t_from: float, t_to: float) -> np.ndarray:
+        """Times in (t_from, t_to) where the velocity changes."""
+        b = self.t0[(self.t0 > t_from) & (self.t0 < t_to)]
+        return b
+
+
+def track_of(obs: DynamicObstacle) -> Track:
+    """The :class:`Track` of a scenario's moving obstacle."""
+    t0 = [float(obs.appear)]
+    p0 = [np.asarray(obs.start, dtype=float)]
+    v = []
+    for leg in obs.legs:
+        if leg.duration <= 0:
+            continue
+        vel = np.asarray(leg.velocity, dtype=float)
+        v.append(vel)
+        p0.append(p0[-1] + vel * leg.duration)
+        t0.append(t0[-1] + leg.duration)
+    v.append(np.zeros(2))
+    return Track(
+        appear=float(obs.appear),
+        t0=np.asarray(t0),
+        p0=np.asarray(p0),
+        v=np.asarray(v),
+        shape=np.asarray(obs.shape, dtype=float),
+    )

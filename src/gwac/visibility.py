@@ -1,0 +1,148 @@
+"""The visibility graph and the paper's matrices A and B (Section II.D, Fig. 5).
+
+Node numbering follows the paper's Fig. 5 and Table III: nodes 1..N are the enlarged
+obstacles' vertices (obstacle by obstacle, in boundary order), N+1 the start, N+2 the goal.
+In arrays the same nodes sit at 0-based indices 0..N+1.
+
+* ``A[i, j]``: length of the straight segment when it is collision-free, ``-1`` when it is not
+  and on the diagonal.
+* ``B[i, j]``: number of distinct enlarged obstacles whose interior the segment enters
+  (0 when feasible).
+
+A vertex that lies strictly inside another enlarged obstacle or outside the world is kept in
+the node list but has no feasible segment (``usable`` is False for it).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .geometry import (
+    Packed,
+    count_matrix,
+    enlarge_all,
+    pack_polygons,
+    points_strictly_inside,
+    tolerance,
+)
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .scenario import Scenario
+
+__all__ = ["VisibilityGraph", "build_visibility", "build_visibility_from"]
+
+
+@dataclass(frozen=True, eq=False)
+class VisibilityGraph:
+    """Nodes and matrices of a scene's search space.
+
+    Attributes
+    ----------
+    nodes : ndarray, shape (N + 2, 2)
+        Node coordinates; index ``i`` is the paper's node ``i + 1``.
+    obstacle : ndarray of int, shape (N + 2,)
+        Index into ``static_obstacles`` of each vertex's obstacle, -1 for start and goal.
+    polygons : list of ndarray
+        The enlarged obstacles.
+    usable : ndarray of bool
+        False for vertices inside another enlarged obstacle or outside the world.
+    A, B : ndarray, shape (N + 2, N + 2)
+        The paper's matrices (lengths or -1; crossing counts).
+    world : tuple of float
+    tol : float
+        The geometric tolerance used (see :func:`gwac.geometry.tolerance`).
+    """
+
+    nodes: np.ndarray
+    obstacle: np.ndarray
+    polygons: list[np.ndarray]
+    usable: np.ndarray
+    A: np.ndarray
+    B: np.ndarray
+    world: tuple[float, float, float, float]
+    tol: float
+    packed: Packed = field(repr=False)
+
+    @property
+    def n_vertices(self) -> int:
+        """N, the number of obstacle vertices (the paper's search space)."""
+        return len(self.nodes) - 2
+
+    @property
+    def start(self) -> int:
+        """0-based index of the start node (the paper's N+1)."""
+        return len(self.nodes) - 2
+
+    @property
+    def goal(self) -> int:
+        """0-based index of the goal node (the paper's N+2)."""
+        return len(self.nodes) - 1
+
+    @property
+    def kinds(self) -> list[str]:
+        """``"vertex"``, ``"start"`` or ``"goal"`` for each node."""
+        return ["vertex"] * self.n_vertices + ["start", "goal"]
+
+    @property
+    def feasible(self) -> np.ndarray:
+        """Boolean matrix of collision-free segments (``A >= 0``)."""
+        return self.A >= 0
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``gwac graph --out`` JSON: nodes, kinds, obstacle, A, B (paper numbering)."""
+        return {
+            "nodes": self.nodes.tolist(),
+            "kinds": self.kinds,
+            "obstacle": [None if k < 0 else int(k) for k in self.obstacle],
+            "A": np.round(self.A, 6).tolist(),
+            "B": self.B.astype(int).tolist(),
+        }
+
+
+def build_visibility(scn: Scenario) -> VisibilityGraph:
+    """Build the visibility graph and matrices A, B of a scenario.
+
+    Examples
+    --------
+    >>> from gwac.scenario import load_scenario
+    >>> g = build_visibility(load_scenario("fig5"))
+    >>> g.n_vertices, g.A.shape, round(float(g.A[8, 9]), 4)
+    (8, (10, 10), 183.9837)
+    """
+    return build_visibility_from(
+        enlarge_all(scn), scn.robot.start, scn.robot.goal, tuple(scn.world)
+    )
+
+
+def build_visibility_from(polygons, start, goal, world) -> VisibilityGraph:
+    """Build the graph from enlarged polygons, start, goal and ``world`` (xmin, ymin, xmax, ymax)."""
+    polygons = [np.asarray(p, dtype=float) for p in polygons]
+    tol = tolerance(world)
+    verts = np.concatenate(polygons) if polygons else np.zeros((0, 2))
+    nodes = np.concatenate([verts, np.asarray([start, goal], dtype=float)])
+    obstacle = np.concatenate(
+        [np.repeat(np.arange(len(polygons)), [len(p) for p in polygons]), [-1, -1]]
+    ).astype(np.int64)
+    packed = pack_polygons(polygons)
+    B = count_matrix(nodes, packed, tol)
+    xmin, ymin, xmax, ymax = world
+    in_world = (
+        (nodes[:, 0] >= xmin - tol)
+        & (nodes[:, 0] <= xmax + tol)
+        & (nodes[:, 1] >= ymin - tol)
+        & (nodes[:, 1] <= ymax + tol)
+    )
+    inside_other = points_strictly_inside(nodes, packed, tol).any(axis=1)
+    usable = in_world & ~inside_other
+    diff = nodes[:, None, :] - nodes[None, :, :]
+    length = np.hypot(diff[..., 0], diff[..., 1])
+    ok = (B == 0) & usable[:, None] & usable[None, :]
+    np.fill_diagonal(ok, False)
+    A = np.where(ok, length, -1.0)
+    return VisibilityGraph(
+        nodes=nodes, obstacle=obstacle, polygons=polygons, usable=usable, A=A, B=B,
+        world=tuple(float(v) for v in world), tol=tol, packed=packed,
+    )
