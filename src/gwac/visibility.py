@@ -118,7 +118,7 @@ def build_visibility(scn: Scenario) -> VisibilityGraph:
 
 
 def build_visibility_from(polygons, start, goal, world) -> VisibilityGraph:
-    """Build the graph from enlarged polygons, start, goal and ``world`` (xmin, ymin, xmax, ymax)."""
+    """Build the graph from enlarged polygons, start, goal and world (xmin, ymin, xmax, ymax)."""
     polygons = [np.asarray(p, dtype=float) for p in polygons]
     tol = tolerance(world)
     verts = np.concatenate(polygons) if polygons else np.zeros((0, 2))
