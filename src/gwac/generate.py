@@ -1,8 +1,11 @@
 """Random scenes: paper-like environments (``gwac generate``) and benchmark scenes.
 
-Static obstacles are placed on a jittered grid, one per cell at most, so enlarged obstacles
-never overlap and start and goal (in opposite corners) stay free. Every random choice draws
-from one ``numpy.random.Generator`` made from the seed: same arguments, same scene.
+Benchmark scenes (:func:`random_static_scene`) place static obstacles on a jittered grid, one
+per cell at most. Paper-like scenes (:func:`generate_scene`) place irregular convex obstacles
+in a band around the start-goal line, keep enlarged obstacles apart and start and goal free,
+and time moving obstacles to cross the shortest path near when the robot gets there. Every
+random choice draws from one ``numpy.random.Generator`` made from the seed: same arguments,
+same scene.
 """
 
 from __future__ import annotations
@@ -16,13 +19,20 @@ from .scenario import Scenario, scenario_from_dict
 __all__ = ["random_polygon", "random_static_scene", "generate_scene", "LIKE"]
 
 #: Parameters of the paper-like environments (Table I): obstacles, moving obstacles,
-#: world side (m), enlargement mode, shapes.
+#: world side (m), enlargement mode, shapes, robot; ``radius`` (m) of the static obstacles,
+#: ``band`` (share of the side: spread around the start-goal line), ``gap`` (m, least
+#: distance between enlarged obstacles), ``path_vertices`` (wanted intermediate vertices of
+#: the shortest path), ``moving_size`` (m) and ``moving_speed`` (m/s) of moving obstacles.
 LIKE = {
     "env1": {"obstacles": 8, "moving": 8, "side": 100.0, "enlarge": "bbox", "shapes": "convex",
-             "margin": 1.5, "speed": 1.5, "max_speed": 5.0, "sensor_range": 20.0},
+             "margin": 1.5, "speed": 1.5, "max_speed": 5.0, "sensor_range": 20.0,
+             "radius": (7.0, 12.0), "band": 0.14, "gap": 1.0, "path_vertices": (2, 4),
+             "moving_size": (1.2, 2.2), "moving_speed": (0.5, 1.5)},
     "env2": {"obstacles": 20, "moving": 7, "side": 300.0, "enlarge": "offset",
              "shapes": "convex", "margin": 3.0, "speed": 1.5, "max_speed": 5.0,
-             "sensor_range": 30.0},
+             "sensor_range": 30.0,
+             "radius": (15.0, 30.0), "band": 0.16, "gap": 2.0, "path_vertices": (4, 10),
+             "moving_size": (2.5, 4.5), "moving_speed": (0.5, 2.0)},
 }
 
 
@@ -95,44 +105,368 @@ def random_static_scene(n_obstacles: int, seed: int = 0, shapes: str = "mixed",
     })
 
 
+def _irregular_convex(rng: np.random.Generator, center, radius: float, k: int,
+                      min_angle_deg: float = 40.0) -> list[list[float]]:
+    """A random convex polygon with exactly ``k`` vertices, no corner sharper than
+    ``min_angle_deg`` (so an offset enlargement keeps ``k`` mitred corners)."""
+    cx, cy = center
+    cos_max = math.cos(math.radians(180.0 - min_angle_deg))
+    pts = None
+    for _ in range(200):
+        base = rng.uniform(0, 2 * math.pi)
+        gaps = rng.uniform(0.55, 1.45, size=k)
+        angles = base + np.cumsum(gaps) / gaps.sum() * 2 * math.pi
+        radii = rng.uniform(0.7, 1.0, size=k) * radius
+        pts = np.column_stack([cx + radii * np.cos(angles), cy + radii * np.sin(angles)])
+        e_in = pts - np.roll(pts, 1, axis=0)
+        e_out = np.roll(pts, -1, axis=0) - pts
+        cross = e_in[:, 0] * e_out[:, 1] - e_in[:, 1] * e_out[:, 0]
+        # turning angle at a corner is 180 - interior angle: keep interior >= min_angle
+        cosang = (e_in * e_out).sum(axis=1) / (np.hypot(*e_in.T) * np.hypot(*e_out.T))
+        if np.all(cross > 1e-6 * radius**2) and np.all(cosang > cos_max):
+            break
+    return np.round(pts, 3).tolist()
+
+
+def _vertex_counts(rng: np.random.Generator, n: int, lo: int = 3, hi: int = 6) -> list[int]:
+    """``n`` vertex counts in [lo, hi] that sum to the mean's share (4.5 n for 3..6)."""
+    ks = rng.integers(lo, hi + 1, size=n)
+    target = round(n * (lo + hi) / 2)
+    while ks.sum() != target:
+        if ks.sum() > target:
+            idx = np.flatnonzero(ks > lo)
+            ks[idx[int(rng.integers(len(idx)))]] -= 1
+        else:
+            idx = np.flatnonzero(ks < hi)
+            ks[idx[int(rng.integers(len(idx)))]] += 1
+    return [int(k) for k in ks]
+
+
+def _static_obstacles(rng, n, side, p, start, goal):
+    """``n`` irregular convex obstacles biased toward the start-goal band, whose enlarged
+    shapes stay apart (at least ``p["gap"]``), inside the world, clear of start and goal."""
+    from shapely.geometry import Point
+    from shapely.geometry import Polygon as SPolygon
+
+    from .geometry import enlarge_polygon
+
+    a, b = np.asarray(start, float), np.asarray(goal, float)
+    d = b - a
+    u = d / np.hypot(*d)
+    normal = np.array([-u[1], u[0]])
+    ks = _vertex_counts(rng, n)
+    placed: list = []
+    polys: list[list[list[float]]] = []
+    pa, pb = Point(start), Point(goal)
+    clear = p["margin"] + p["gap"] + 1.0
+    r_lo, r_hi = p["radius"]
+    for k in ks:
+        for attempt in range(1200):
+            band = attempt < 600
+            if band:
+                c = a + rng.uniform(0.1, 0.9) * d + rng.normal(0.0, p["band"] * side) * normal
+            else:  # the band is full: anywhere in the world
+                c = rng.uniform(0.0, side, size=2)
+            r = rng.uniform(r_lo, r_hi)
+            poly = _irregular_convex(rng, c, r, k)
+            enl = enlarge_polygon(poly, p["margin"], p["enlarge"])
+            if enl.min() < p["gap"] or enl.max() > side - p["gap"]:
+                continue
+            shp = SPolygon(enl)
+            if shp.distance(pa) < clear or shp.distance(pb) < clear:
+                continue
+            if any(shp.distance(o) < p["gap"] for o in placed):
+                continue
+            placed.append(shp)
+            polys.append(poly)
+            break
+        else:
+            raise ValueError(f"cannot place {n} obstacles in a {side:g} m square world")
+    return polys
+
+
 def generate_scene(like: str = "env1", n_obstacles: int | None = None,
                    n_moving: int | None = None, seed: int = 0) -> Scenario:
     """A random scene of the kind of the paper's Environment 1 or 2.
 
+    Static obstacles are irregular convex polygons (3 to 6 vertices) placed mostly in a band
+    around the start-goal line, so that the shortest path has to bend around several of
+    them; enlarged obstacles never overlap and start and goal stay free. Scenes are drawn
+    until the exact shortest path has a paper-like number of intermediate vertices (2-4 for
+    Environment 1, 4-10 for Environment 2), up to a fixed number of tries. Moving obstacles
+    are then timed to cross that path near when the robot, at cruise speed, gets there (see
+    :func:`_moving_obstacles`).
+
     Parameters
     ----------
     like : {"env1", "env2"}
-        Environment 1: 8 static obstacles (32 vertices, bbox enlargement) in about 100 m
-        square. Environment 2: 20 static obstacles (about 90 vertices, offset enlargement) in
-        about 300 m square.
+        Environment 1: 8 static obstacles (32 vertices, bbox enlargement) in a 100 m square,
+        8 moving obstacles that appear together and move the same way, one stopping on the
+        path. Environment 2: 20 static obstacles (90 vertices, offset enlargement) in a
+        300 m square, 7 moving obstacles appearing at different moments, some turning back.
     n_obstacles, n_moving : int, optional
-        Override the numbers of static and moving obstacles.
+        Override the numbers of static and moving obstacles (the world grows with the
+        number of static obstacles, at constant density).
     seed : int
-        Same seed, same scene.
+        Same seed, same scene, bit for bit.
+
+    Returns
+    -------
+    Scenario
+
+    Raises
+    ------
+    ValueError
+        For an unknown kind, or when the obstacles cannot be placed.
+
+    Examples
+    --------
+    >>> scn = generate_scene("env1", seed=1)
+    >>> len(scn.static_obstacles), len(scn.dynamic_obstacles)
+    (8, 8)
     """
     if like not in LIKE:
         raise ValueError(f"unknown kind {like!r} (choose from {', '.join(LIKE)})")
+    from .plan import plan_exact
+    from .visibility import build_visibility
+
     p = LIKE[like]
     n = p["obstacles"] if n_obstacles is None else int(n_obstacles)
+    if n < 1:
+        raise ValueError(f"the number of static obstacles must be >= 1 (got {n})")
     rng = np.random.default_rng(seed)
-    side = p["side"] * math.sqrt(n / p["obstacles"])
-    start, goal = [0.05 * side, 0.05 * side], [0.95 * side, 0.92 * side]
-    polys = _grid_obstacles(rng, n, side, p["margin"], p["shapes"], [start, goal],
-                            cells_per_side=max(3, math.ceil(math.sqrt(n * 1.5))))
-    data = {
-        "version": 1, "name": f"{like}-like seed {seed}",
-        "world": [0.0, 0.0, side, side], "margin": p["margin"], "enlarge": p["enlarge"],
-        "robot": {"start": start, "goal": goal, "speed": p["speed"],
-                  "max_speed": p["max_speed"], "sensor_range": p["sensor_range"]},
-        "static_obstacles": polys,
-        "planner": {"seed": int(seed)},
-    }
+    side = round(p["side"] * math.sqrt(n / p["obstacles"]), 3)
+    start = [round(0.05 * side, 3), round(0.05 * side, 3)]
+    goal = [round(0.95 * side, 3), round(0.90 * side, 3)]
+    lo, hi = p["path_vertices"]
+    best = None
+    for _ in range(40):
+        polys = _static_obstacles(rng, n, side, p, start, goal)
+        data = {
+            "version": 1, "name": f"{like}-like seed {seed}",
+            "world": [0.0, 0.0, side, side], "margin": p["margin"], "enlarge": p["enlarge"],
+            "robot": {"start": start, "goal": goal, "speed": p["speed"],
+                      "max_speed": p["max_speed"], "sensor_range": p["sensor_range"]},
+            "static_obstacles": polys,
+            "planner": {"seed": int(seed)},
+        }
+        res = plan_exact(build_visibility(scenario_from_dict(data)))
+        if not res.ok:
+            continue
+        inner = len(res.vertices) - 2
+        miss = max(lo - inner, inner - hi, 0)
+        if best is None or miss < best[0]:
+            best = (miss, data, res)
+        if miss == 0:
+            break
+    if best is None:
+        raise ValueError(f"no connected scene found for like={like!r}, seed={seed}")
+    _, data, res = best
     m = p["moving"] if n_moving is None else int(n_moving)
+    if m < 0:
+        raise ValueError(f"the number of moving obstacles must be >= 0 (got {m})")
     if m:
-        data["dynamic_obstacles"] = _moving_obstacles(rng, data, m, like)
+        data["dynamic_obstacles"] = _moving_obstacles(rng, data, m, like, res.path)
     return scenario_from_dict(data)
 
 
-def _moving_obstacles(rng, data, m, like):
-    """Moving obstacles timed to cross the planned path (filled in by issue 5's generator)."""
-    return []
+def _unit(angle: float) -> np.ndarray:
+    return np.array([math.cos(angle), math.sin(angle)])
+
+
+def _time_in_world(pos, vel, shape, world) -> float:
+    """How long the polygon ``shape + pos`` can move at ``vel`` and stay inside ``world``."""
+    lo = shape.min(axis=0) + pos
+    hi = shape.max(axis=0) + pos
+    t = math.inf
+    for ax in (0, 1):
+        if vel[ax] > 1e-12:
+            t = min(t, (world[2 + ax] - hi[ax]) / vel[ax])
+        elif vel[ax] < -1e-12:
+            t = min(t, (world[ax] - lo[ax]) / vel[ax])
+    return max(t, 0.0)
+
+
+def _moving_obstacles(rng, data, m, like, path):
+    """Moving obstacles timed to cross the planned ``path`` near when the robot gets there.
+
+    The robot is assumed to follow ``path`` at cruise speed. Each obstacle gets a crossing
+    point (spread along the path, in encounter order) and a crossing time near the robot's
+    arrival there (a few seconds before or after, so that some force a wait or an
+    acceleration and some pass clear). Environment 1: all appear at time 0 and move the same
+    way; the middle one's leg ends on the path and it stands there. Environment 2: they
+    appear at different moments; about half move forward across the path, the others cross,
+    turn back and cross again (a leg, then the reverse leg), the second crossing timed on the
+    robot. Start positions are clear of the enlarged static obstacles, of the robot's start
+    and of each other; every obstacle stays inside the world.
+    """
+    from shapely.geometry import LineString, Point
+    from shapely.geometry import Polygon as SPolygon
+    from shapely.ops import unary_union
+    from shapely.prepared import prep
+
+    from .geometry import enlarge_all
+
+    scn = scenario_from_dict(data)
+    p = LIKE[like]
+    world = scn.world
+    margin = scn.margin
+    cruise = scn.robot.speed
+    path = np.asarray(path, float)
+    seg = np.diff(path, axis=0)
+    seg_len = np.hypot(*seg.T)
+    cum = np.concatenate([[0.0], np.cumsum(seg_len)])
+    total = float(cum[-1])
+    enlarged = unary_union([SPolygon(e) for e in enlarge_all(scn)])
+    raw = prep(unary_union([SPolygon(q) for q in scn.static_obstacles]))
+    path_line = LineString(path)
+    robot_start, robot_goal = Point(scn.robot.start), Point(scn.robot.goal)
+    ctx = {"world": world, "margin": margin, "cruise": cruise, "path": path, "seg": seg,
+           "seg_len": seg_len, "cum": cum, "total": total, "enlarged": enlarged, "raw": raw,
+           "path_line": path_line, "robot_start": robot_start, "robot_goal": robot_goal,
+           "p": p, "like": like}
+    u_sg = path[-1] - path[0]
+    along = math.atan2(u_sg[1], u_sg[0])
+    stop_index = m // 2 if like == "env1" else -1
+    turn_back: set[int] = set()
+    if like == "env2":
+        turn_back = {int(i) for i in rng.choice(m, size=m // 2, replace=False)}
+    kinds = ["stop" if i == stop_index else ("back" if i in turn_back else "cross")
+             for i in range(m)]
+    if like != "env1":
+        return _place_all(rng, ctx, kinds, None)[0]
+    # Environment 1: one common direction for all; try a few, keep the one whose obstacles
+    # cross static obstacles least (ties: the first)
+    best = None
+    for _ in range(5):
+        common = along + (math.pi / 2) * (1 if rng.random() < 0.5 else -1) \
+            + rng.uniform(-0.45, 0.45)
+        made, loose = _place_all(rng, ctx, kinds, common)
+        key = (-len(made), loose)
+        if best is None or key < best[0]:
+            best = (key, made)
+        if loose == 0 and len(made) == m:
+            break
+    return best[1]
+
+
+def _place_all(rng, ctx, kinds, common):
+    """Place one moving obstacle per entry of ``kinds``; returns (obstacles, how many of them
+    had to be placed with trajectories crossing static obstacles)."""
+    from shapely.geometry import LineString, MultiPoint, Point
+    from shapely.geometry import Polygon as SPolygon
+
+    p, like, world, margin = ctx["p"], ctx["like"], ctx["world"], ctx["margin"]
+    path, seg, seg_len, cum, total = (ctx[k] for k in ("path", "seg", "seg_len", "cum", "total"))
+    enlarged, raw, path_line = ctx["enlarged"], ctx["raw"], ctx["path_line"]
+    s_lo, s_hi = p["moving_size"]
+    v_lo, v_hi = p["moving_speed"]
+    sensor = p["sensor_range"]
+    m = len(kinds)
+    out: list[dict] = []
+    placed: list = []
+    loose = 0
+    for i in range(m):
+        lo, hi = 0.1 + 0.8 * i / m, 0.1 + 0.8 * (i + 1) / m
+        kind = kinds[i]
+        k = 3 if rng.random() < 0.5 else 4
+        size = rng.uniform(s_lo, s_hi)
+        shape = np.asarray(_irregular_convex(rng, (0.0, 0.0), size, k, min_angle_deg=35.0))
+        made = None
+        for attempt in range(300):
+            strict = attempt < 240
+            f = rng.uniform(lo, hi) if strict else rng.uniform(0.06, 0.94)
+            s = f * total
+            j = min(int(np.searchsorted(cum, s, side="right") - 1), len(seg) - 1)
+            X = path[j] + seg[j] / seg_len[j] * (s - cum[j])
+            if like == "env1":
+                ang = common
+            else:
+                seg_ang = math.atan2(seg[j][1], seg[j][0])
+                ang = seg_ang + (math.pi / 2) * (1 if rng.random() < 0.5 else -1) \
+                    + rng.uniform(-0.6, 0.6)
+            dvec = _unit(ang)
+            if abs(dvec[0] * seg[j][1] - dvec[1] * seg[j][0]) / seg_len[j] < 0.5:
+                continue  # crossing angle below 30 degrees
+            v = rng.uniform(v_lo, v_hi)
+            t_robot = s / ctx["cruise"]
+            X = np.round(X, 3)
+            if kind == "stop":
+                t_arrive = t_robot - rng.uniform(6.0, 14.0)
+                if t_arrive < 2.0:
+                    continue
+                appear = 0.0
+                start = X - dvec * v * t_arrive
+                legs = [(dvec * v, t_arrive)]
+            else:
+                t_c = t_robot + rng.uniform(-3.0, 3.0)
+                if like == "env1":
+                    appear = 0.0
+                    before = v * t_c
+                else:
+                    before = rng.uniform(0.6, 1.5) * sensor
+                over = rng.uniform(0.25, 0.5) * sensor if kind == "back" else 0.0
+                lead = (before + 2 * over) / v
+                appear = max(t_c - lead, 0.0) if like != "env1" else 0.0
+                if like != "env1":
+                    before = v * (t_c - appear) - 2 * over
+                if before < size + margin + 1.0:
+                    continue
+                start = X - dvec * before
+                after = rng.uniform(0.5, 1.2) * sensor
+                if kind == "back":
+                    t_room = _time_in_world(X + dvec * over, -dvec * v, shape, world)
+                    first = (before + over) / v
+                    back = min((over + after) / v, t_room)
+                    if back * v < over + size + margin + 1.0:
+                        continue
+                    legs = [(dvec * v, first), (-dvec * v, back)]
+                else:
+                    t_room = _time_in_world(X, dvec * v, shape, world)
+                    t_after = min(after / v, t_room)
+                    if t_after * v < size + margin + 1.0:
+                        continue
+                    legs = [(dvec * v, before / v + t_after)]
+            start = np.round(start, 3)
+            legs = [(np.round(vel, 4), round(float(dur), 3)) for vel, dur in legs]
+            pts = [start]
+            for vel, dur in legs:
+                pts.append(pts[-1] + vel * dur)
+            pts = np.asarray(pts)
+            lo_xy = shape.min(axis=0) + pts.min(axis=0)
+            hi_xy = shape.max(axis=0) + pts.max(axis=0)
+            if lo_xy[0] < world[0] or lo_xy[1] < world[1] or hi_xy[0] > world[2] \
+                    or hi_xy[1] > world[3]:
+                continue
+            body0 = SPolygon(shape + start)
+            if body0.distance(enlarged) < 0.5:
+                continue
+            if body0.distance(ctx["robot_start"]) < margin + p["sensor_range"] * 0.25:
+                continue
+            if any(body0.distance(q) < 1.0 for q in placed):
+                continue
+            if strict and any(
+                    raw.intersects(MultiPoint(np.vstack([shape + a, shape + b])).convex_hull)
+                    for a, b in zip(pts[:-1], pts[1:], strict=True)):
+                continue  # the obstacle would sweep through a static obstacle
+            if not LineString(pts).buffer(1e-6).intersects(path_line):
+                continue
+            if kind == "stop":
+                body1 = SPolygon(shape + pts[-1]).buffer(margin)
+                if body1.distance(enlarged) < margin:
+                    continue
+                if body1.distance(ctx["robot_goal"]) < 2 * margin or \
+                        min(Point(q).distance(body1) for q in path) < 2 * margin:
+                    continue
+            made = {
+                "shape": np.round(shape, 3).tolist(),
+                "start": start.tolist(),
+                "appear": round(float(appear), 3),
+                "legs": [{"velocity": vel.tolist(), "duration": dur} for vel, dur in legs],
+            }
+            placed.append(body0)
+            loose += 0 if strict else 1
+            break
+        if made is not None:
+            out.append(made)
+    return out, loose

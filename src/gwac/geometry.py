@@ -15,6 +15,7 @@ flat arrays (:class:`Packed`), so the N x N visibility build has no Python loop 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -34,10 +35,14 @@ __all__ = [
     "inside_world",
     "obstacles_containing",
     "Packed",
+    "Grid",
+    "build_grid",
     "pack_polygons",
     "segments_enter_count",
     "segments_free",
     "points_strictly_inside",
+    "points_inside_any",
+    "visibility_matrices",
 ]
 
 ENLARGE_MODES = ("bbox", "offset")
@@ -199,15 +204,22 @@ class Packed:
         """Number of polygons."""
         return len(self.off) - 1
 
+    @cached_property
+    def grid(self) -> Grid:
+        """A uniform spatial grid over the polygons (built on first use, then kept)."""
+        return build_grid(self)
+
 
 def pack_polygons(polys: list[np.ndarray]) -> Packed:
     """Pack a list of (k, 2) vertex arrays into a :class:`Packed`."""
     if not polys:
         return Packed(np.zeros((0, 2)), np.zeros(1, dtype=np.int64), np.zeros((0, 4)))
-    V = np.ascontiguousarray(np.concatenate(polys).astype(float))
+    V = np.ascontiguousarray(np.concatenate(polys), dtype=float)
     off = np.zeros(len(polys) + 1, dtype=np.int64)
     off[1:] = np.cumsum([len(p) for p in polys])
-    bbox = np.array([[*p.min(axis=0), *p.max(axis=0)] for p in polys], dtype=float)
+    lo = np.minimum.reduceat(V, off[:-1], axis=0)
+    hi = np.maximum.reduceat(V, off[:-1], axis=0)
+    bbox = np.ascontiguousarray(np.column_stack([lo, hi]))
     return Packed(V, off, bbox)
 
 
@@ -332,16 +344,14 @@ def _count_matrix(nodes, V, off, bb, tol):
     return out
 
 
-@njit(cache=True, parallel=True)
-def _count_pairs(P, Q, V, off, bb, tol, stop_at_first):
-    m = P.shape[0]
+@njit(cache=True)
+def _brute_chunk(c0, step, P, Q, V, off, bb, tol, stop_at_first, out):
     K = off.shape[0] - 1
     maxv = 0
     for k in range(K):
         maxv = max(maxv, off[k + 1] - off[k])
-    out = np.zeros(m, dtype=np.int64)
-    for i in prange(m):
-        ts = np.empty(2 * maxv + 2)
+    ts = np.empty(2 * maxv + 2)
+    for i in range(c0, P.shape[0], step):
         px, py, qx, qy = P[i, 0], P[i, 1], Q[i, 0], Q[i, 1]
         c = 0
         for k in range(K):
@@ -351,6 +361,23 @@ def _count_pairs(P, Q, V, off, bb, tol, stop_at_first):
                     if stop_at_first:
                         break
         out[i] = c
+
+
+@njit(cache=True, parallel=True)
+def _count_pairs(P, Q, V, off, bb, tol, stop_at_first):
+    """Brute force: every segment against every polygon (bbox reject, then ``_enters``)."""
+    out = np.zeros(P.shape[0], dtype=np.int64)
+    nchunks = 16
+    for c in prange(nchunks):
+        _brute_chunk(c, nchunks, P, Q, V, off, bb, tol, stop_at_first, out)
+    return out
+
+
+@njit(cache=True)
+def _count_pairs_ser(P, Q, V, off, bb, tol, stop_at_first):
+    """Serial twin of :func:`_count_pairs`."""
+    out = np.zeros(P.shape[0], dtype=np.int64)
+    _brute_chunk(0, 1, P, Q, V, off, bb, tol, stop_at_first, out)
     return out
 
 
@@ -367,8 +394,388 @@ def _points_inside_matrix(P, V, off, bb, tol):
     return out
 
 
+# --------------------------------------------------------------------------------------
+# Uniform grid over the polygons' bounding boxes, and the grid-walking segment kernels.
+#
+# A segment can only enter polygon k inside k's bounding box, so it is enough to test the
+# polygons registered in the grid cells the segment crosses (walked in order from P to Q,
+# Amanatides-Woo); a stamp array makes each polygon be tested once per segment. The answers
+# are exactly those of the brute-force kernels (same ``_enters`` decision, same tolerance).
+
+#: Grid cell side as a multiple of sqrt(area / polygons).
+GRID_FACTOR = 0.75
+#: Most cells along one axis.
+GRID_MAX_CELLS = 2048
+#: Below this many polygons the brute-force kernels (bbox reject only) are used.
+GRID_MIN_POLYGONS = 24
+#: Below this much work (segments x polygons) the serial kernels are used (thread start-up
+#: costs more than it saves).
+PARALLEL_MIN_WORK = 200_000
+
+
+@dataclass(frozen=True)
+class Grid:
+    """A uniform grid: cell ``(ix, iy)`` (``c = iy * nx + ix``) covers
+    ``[x0 + ix h, x0 + (ix+1) h] x [y0 + iy h, y0 + (iy+1) h]`` and lists the polygons whose
+    bounding box meets it: ``items[start[c]:start[c+1]]``."""
+
+    x0: float
+    y0: float
+    h: float
+    nx: int
+    ny: int
+    start: np.ndarray
+    items: np.ndarray
+
+    def args(self) -> tuple:
+        """The grid as kernel arguments."""
+        return (self.x0, self.y0, self.h, self.nx, self.ny, self.start, self.items)
+
+
+@njit(cache=True)
+def _grid_cells(bb, x0, y0, h, nx, ny, pad):
+    K = bb.shape[0]
+    lo = np.empty((K, 2), dtype=np.int64)
+    hi = np.empty((K, 2), dtype=np.int64)
+    counts = np.zeros(nx * ny + 1, dtype=np.int64)
+    for k in range(K):
+        ax = min(nx - 1, max(0, int(np.floor((bb[k, 0] - pad - x0) / h))))
+        bx = min(nx - 1, max(0, int(np.floor((bb[k, 2] + pad - x0) / h))))
+        ay = min(ny - 1, max(0, int(np.floor((bb[k, 1] - pad - y0) / h))))
+        by = min(ny - 1, max(0, int(np.floor((bb[k, 3] + pad - y0) / h))))
+        lo[k, 0], lo[k, 1], hi[k, 0], hi[k, 1] = ax, ay, bx, by
+        for iy in range(ay, by + 1):
+            for ix in range(ax, bx + 1):
+                counts[iy * nx + ix + 1] += 1
+    start = np.cumsum(counts)
+    fill = start[:-1].copy()
+    items = np.empty(start[-1], dtype=np.int64)
+    for k in range(K):
+        for iy in range(lo[k, 1], hi[k, 1] + 1):
+            for ix in range(lo[k, 0], hi[k, 0] + 1):
+                c = iy * nx + ix
+                items[fill[c]] = k
+                fill[c] += 1
+    return start, items
+
+
+def build_grid(packed: Packed, cell: float | None = None) -> Grid:
+    """A uniform grid over the bounding box of ``packed``'s polygons.
+
+    Parameters
+    ----------
+    packed : Packed
+    cell : float, optional
+        Cell side; default ``GRID_FACTOR * sqrt(area / polygons)``.
+    """
+    bb = packed.bbox
+    if packed.count == 0:
+        return Grid(0.0, 0.0, 1.0, 1, 1, np.zeros(2, dtype=np.int64), np.zeros(0, np.int64))
+    xmin, ymin = float(bb[:, 0].min()), float(bb[:, 1].min())
+    xmax, ymax = float(bb[:, 2].max()), float(bb[:, 3].max())
+    size = max(xmax - xmin, ymax - ymin, 1e-300)
+    pad = 1e-7 * size
+    x0, y0 = xmin - pad, ymin - pad
+    w, hgt = xmax - xmin + 2 * pad, ymax - ymin + 2 * pad
+    if cell is None:
+        cell = GRID_FACTOR * np.sqrt(w * hgt / packed.count)
+    cell = max(float(cell), w / GRID_MAX_CELLS, hgt / GRID_MAX_CELLS)
+    nx = max(1, int(np.ceil(w / cell)))
+    ny = max(1, int(np.ceil(hgt / cell)))
+    start, items = _grid_cells(bb, x0, y0, cell, nx, ny, pad)
+    return Grid(x0, y0, cell, nx, ny, start, items)
+
+
+@njit(cache=True)
+def _enters_fast(px, py, qx, qy, V, s, e, tol, ts):
+    """``_enters`` with a quick exit when the segment's line leaves the polygon on one side.
+
+    If every vertex is within ``tol / 2`` of one closed side of the line, no point of the
+    segment is farther than ``tol / 2`` from the polygon's boundary, so none is strictly
+    inside: the same answer ``_enters`` gives, for less work.
+    """
+    dx = qx - px
+    dy = qy - py
+    L2 = dx * dx + dy * dy
+    if L2 > tol * tol:
+        L = np.sqrt(L2)
+        half = 0.5 * tol
+        pos = False
+        neg = False
+        for i in range(s, e):
+            o = (dx * (V[i, 1] - py) - dy * (V[i, 0] - px)) / L
+            if o > half:
+                pos = True
+            elif o < -half:
+                neg = True
+        if not (pos and neg):
+            return False
+    return _enters(px, py, qx, qy, V, s, e, tol, ts)
+
+
+@njit(cache=True)
+def _walk_count(px, py, qx, qy, V, off, bb, tol, gx0, gy0, gh, gnx, gny, gstart, gitems,
+                stamp, sid, ts, stop_at_first):
+    """Number of polygons segment PQ enters (or 1 at the first one when ``stop_at_first``),
+    testing only the polygons of the grid cells it crosses, nearest to P first."""
+    dx = qx - px
+    dy = qy - py
+    # clip PQ to the grid rectangle (Liang-Barsky); outside it there is no polygon
+    X1 = gx0 + gnx * gh
+    Y1 = gy0 + gny * gh
+    t0 = 0.0
+    t1 = 1.0
+    for a in range(4):
+        if a == 0:
+            pp, qq = -dx, px - gx0
+        elif a == 1:
+            pp, qq = dx, X1 - px
+        elif a == 2:
+            pp, qq = -dy, py - gy0
+        else:
+            pp, qq = dy, Y1 - py
+        if pp == 0.0:
+            if qq < 0.0:
+                return 0
+        else:
+            r = qq / pp
+            if pp < 0.0:
+                if r > t0:
+                    t0 = r
+            elif r < t1:
+                t1 = r
+    if t0 > t1:
+        return 0
+    fx0 = (px + t0 * dx - gx0) / gh
+    fy0 = (py + t0 * dy - gy0) / gh
+    fx1 = (px + t1 * dx - gx0) / gh
+    fy1 = (py + t1 * dy - gy0) / gh
+    ix = min(gnx - 1, max(0, int(np.floor(fx0))))
+    iy = min(gny - 1, max(0, int(np.floor(fy0))))
+    jx = min(gnx - 1, max(0, int(np.floor(fx1))))
+    jy = min(gny - 1, max(0, int(np.floor(fy1))))
+    ddx = fx1 - fx0
+    ddy = fy1 - fy0
+    sx = 1 if jx > ix else -1
+    sy = 1 if jy > iy else -1
+    if ddx > 0.0:
+        tmx = (ix + 1 - fx0) / ddx
+        tdx = 1.0 / ddx
+    elif ddx < 0.0:
+        tmx = (ix - fx0) / ddx
+        tdx = -1.0 / ddx
+    else:
+        tmx = np.inf
+        tdx = np.inf
+    if ddy > 0.0:
+        tmy = (iy + 1 - fy0) / ddy
+        tdy = 1.0 / ddy
+    elif ddy < 0.0:
+        tmy = (iy - fy0) / ddy
+        tdy = -1.0 / ddy
+    else:
+        tmy = np.inf
+        tdy = np.inf
+    steps = abs(jx - ix) + abs(jy - iy)
+    c = 0
+    for st in range(steps + 1):
+        cell = iy * gnx + ix
+        for a in range(gstart[cell], gstart[cell + 1]):
+            k = gitems[a]
+            if stamp[k] == sid:
+                continue
+            stamp[k] = sid
+            if _bbox_overlap(px, py, qx, qy, bb, k, tol):
+                if _enters_fast(px, py, qx, qy, V, off[k], off[k + 1], tol, ts):
+                    c += 1
+                    if stop_at_first:
+                        return c
+        if st == steps:
+            break
+        if ix == jx:
+            iy += sy
+            tmy += tdy
+        elif iy == jy:
+            ix += sx
+            tmx += tdx
+        elif tmx < tmy:
+            ix += sx
+            tmx += tdx
+        else:
+            iy += sy
+            tmy += tdy
+    return c
+
+
+@njit(cache=True)
+def _maxv(off):
+    maxv = 0
+    for k in range(off.shape[0] - 1):
+        maxv = max(maxv, off[k + 1] - off[k])
+    return maxv
+
+
+@njit(cache=True)
+def _pairs_grid_chunk(c0, step, P, Q, V, off, bb, tol, gx0, gy0, gh, gnx, gny, gstart,
+                      gitems, stop_at_first, out):
+    K = off.shape[0] - 1
+    stamp = np.full(K, -1, dtype=np.int64)
+    ts = np.empty(2 * _maxv(off) + 2)
+    for i in range(c0, P.shape[0], step):
+        out[i] = _walk_count(P[i, 0], P[i, 1], Q[i, 0], Q[i, 1], V, off, bb, tol, gx0, gy0,
+                             gh, gnx, gny, gstart, gitems, stamp, i, ts, stop_at_first)
+
+
+@njit(cache=True)
+def _pairs_grid_ser(P, Q, V, off, bb, tol, gx0, gy0, gh, gnx, gny, gstart, gitems,
+                    stop_at_first):
+    out = np.zeros(P.shape[0], dtype=np.int64)
+    _pairs_grid_chunk(0, 1, P, Q, V, off, bb, tol, gx0, gy0, gh, gnx, gny, gstart, gitems,
+                      stop_at_first, out)
+    return out
+
+
+@njit(cache=True, parallel=True)
+def _pairs_grid_par(P, Q, V, off, bb, tol, gx0, gy0, gh, gnx, gny, gstart, gitems,
+                    stop_at_first, nchunks):
+    out = np.zeros(P.shape[0], dtype=np.int64)
+    for c in prange(nchunks):
+        _pairs_grid_chunk(c, nchunks, P, Q, V, off, bb, tol, gx0, gy0, gh, gnx, gny, gstart,
+                          gitems, stop_at_first, out)
+    return out
+
+
+@njit(cache=True)
+def _ab_rows(c0, step, nodes, usable, V, off, bb, tol, gx0, gy0, gh, gnx, gny, gstart,
+             gitems, use_grid, A, B):
+    """Rows c0, c0 + step, ... of A and B (upper triangle, mirrored)."""
+    n = nodes.shape[0]
+    K = off.shape[0] - 1
+    stamp = np.full(K, -1, dtype=np.int64)
+    ts = np.empty(2 * _maxv(off) + 2)
+    for i in range(c0, n, step):
+        px, py = nodes[i, 0], nodes[i, 1]
+        for j in range(i + 1, n):
+            qx, qy = nodes[j, 0], nodes[j, 1]
+            if use_grid:
+                c = _walk_count(px, py, qx, qy, V, off, bb, tol, gx0, gy0, gh, gnx, gny,
+                                gstart, gitems, stamp, i * n + j, ts, False)
+            else:
+                c = 0
+                for k in range(K):
+                    if _bbox_overlap(px, py, qx, qy, bb, k, tol):
+                        if _enters_fast(px, py, qx, qy, V, off[k], off[k + 1], tol, ts):
+                            c += 1
+            B[i, j] = c
+            B[j, i] = c
+            if c == 0 and usable[i] and usable[j]:
+                d = np.hypot(qx - px, qy - py)
+                A[i, j] = d
+                A[j, i] = d
+
+
+@njit(cache=True)
+def _ab_ser(nodes, usable, V, off, bb, tol, gx0, gy0, gh, gnx, gny, gstart, gitems,
+            use_grid):
+    n = nodes.shape[0]
+    A = np.full((n, n), -1.0)
+    B = np.zeros((n, n), dtype=np.int64)
+    _ab_rows(0, 1, nodes, usable, V, off, bb, tol, gx0, gy0, gh, gnx, gny, gstart, gitems,
+             use_grid, A, B)
+    return A, B
+
+
+@njit(cache=True, parallel=True)
+def _ab_par(nodes, usable, V, off, bb, tol, gx0, gy0, gh, gnx, gny, gstart, gitems,
+            use_grid, nchunks):
+    n = nodes.shape[0]
+    A = np.full((n, n), -1.0)
+    B = np.zeros((n, n), dtype=np.int64)
+    for c in prange(nchunks):
+        _ab_rows(c, nchunks, nodes, usable, V, off, bb, tol, gx0, gy0, gh, gnx, gny, gstart,
+                 gitems, use_grid, A, B)
+    return A, B
+
+
+@njit(cache=True)
+def _inside_any_grid(P, V, off, bb, tol, gx0, gy0, gh, gnx, gny, gstart, gitems):
+    """For each point, True when it is strictly inside some polygon (grid lookup)."""
+    m = P.shape[0]
+    out = np.zeros(m, dtype=np.bool_)
+    for i in range(m):
+        x, y = P[i, 0], P[i, 1]
+        ix = int(np.floor((x - gx0) / gh))
+        iy = int(np.floor((y - gy0) / gh))
+        if ix < 0 or iy < 0 or ix >= gnx or iy >= gny:
+            continue
+        cell = iy * gnx + ix
+        for a in range(gstart[cell], gstart[cell + 1]):
+            k = gitems[a]
+            if bb[k, 0] - tol <= x <= bb[k, 2] + tol and bb[k, 1] - tol <= y <= bb[k, 3] + tol:
+                if _strictly_inside(x, y, V, off[k], off[k + 1], tol):
+                    out[i] = True
+                    break
+    return out
+
+
+def _nchunks() -> int:
+    import numba
+
+    return 8 * max(1, numba.get_num_threads())
+
+
+def _use_grid(packed: Packed) -> bool:
+    return packed.count >= GRID_MIN_POLYGONS
+
+
+def visibility_matrices(nodes: np.ndarray, usable: np.ndarray, packed: Packed, tol: float,
+                        ) -> tuple[np.ndarray, np.ndarray]:
+    """The paper's A and B for ``nodes`` among the packed polygons.
+
+    ``B[i, j]`` counts the polygons the segment enters; ``A[i, j]`` is its length when that
+    count is 0 and both nodes are ``usable``, else -1 (and -1 on the diagonal).
+    """
+    nodes = np.ascontiguousarray(nodes, dtype=float)
+    usable = np.ascontiguousarray(usable, dtype=np.bool_)
+    n = len(nodes)
+    use_grid = _use_grid(packed)
+    g = packed.grid if use_grid else Grid(0.0, 0.0, 1.0, 1, 1, np.zeros(2, np.int64),
+                                          np.zeros(0, np.int64))
+    args = (nodes, usable, packed.V, packed.off, packed.bbox, float(tol), *g.args(), use_grid)
+    work = n * n // 2 * (min(packed.count, 40) if use_grid else max(packed.count, 1))
+    if work >= PARALLEL_MIN_WORK:
+        return _ab_par(*args, _nchunks())
+    return _ab_ser(*args)
+
+
+def points_inside_any(P, packed: Packed, tol: float) -> np.ndarray:
+    """(m,) bool: point i is strictly inside at least one packed polygon."""
+    P = np.ascontiguousarray(np.atleast_2d(P), dtype=float)
+    if packed.count == 0:
+        return np.zeros(len(P), dtype=bool)
+    if not _use_grid(packed):
+        return _points_inside_matrix(P, packed.V, packed.off, packed.bbox, float(tol)).any(
+            axis=1)
+    return _inside_any_grid(P, packed.V, packed.off, packed.bbox, float(tol),
+                            *packed.grid.args())
+
+
+def _pairs(P, Q, packed: Packed, tol: float, stop_at_first: bool) -> np.ndarray:
+    if not _use_grid(packed):
+        brute = _count_pairs if len(P) * packed.count >= PARALLEL_MIN_WORK else _count_pairs_ser
+        return brute(P, Q, packed.V, packed.off, packed.bbox, float(tol), stop_at_first)
+    args = (P, Q, packed.V, packed.off, packed.bbox, float(tol), *packed.grid.args(),
+            stop_at_first)
+    if len(P) * min(packed.count, 40) >= PARALLEL_MIN_WORK:
+        return _pairs_grid_par(*args, _nchunks())
+    return _pairs_grid_ser(*args)
+
+
 def count_matrix(nodes: np.ndarray, packed: Packed, tol: float) -> np.ndarray:
     """For every pair of ``nodes``, how many packed polygons the segment between them enters.
+
+    The brute-force reference (every pair against every polygon); the visibility build uses
+    the faster :func:`visibility_matrices`, which gives the same counts.
 
     Returns a symmetric (n, n) int array with a zero diagonal.
     """
@@ -384,7 +791,7 @@ def segments_enter_count(P, Q, packed: Packed, tol: float) -> np.ndarray:
     Q = np.ascontiguousarray(np.atleast_2d(Q), dtype=float)
     if packed.count == 0 or len(P) == 0:
         return np.zeros(len(P), dtype=np.int64)
-    return _count_pairs(P, Q, packed.V, packed.off, packed.bbox, float(tol), False)
+    return _pairs(P, Q, packed, tol, False)
 
 
 def segments_free(P, Q, packed: Packed, tol: float) -> np.ndarray:
@@ -393,7 +800,7 @@ def segments_free(P, Q, packed: Packed, tol: float) -> np.ndarray:
     Q = np.ascontiguousarray(np.atleast_2d(Q), dtype=float)
     if packed.count == 0 or len(P) == 0:
         return np.ones(len(P), dtype=bool)
-    return _count_pairs(P, Q, packed.V, packed.off, packed.bbox, float(tol), True) == 0
+    return _pairs(P, Q, packed, tol, True) == 0
 
 
 def points_strictly_inside(P, packed: Packed, tol: float) -> np.ndarray:

@@ -16,9 +16,13 @@ from .scenario import DynamicObstacle
 __all__ = ["Track", "track_of"]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Track:
     """Piecewise-linear motion of one obstacle's reference point.
+
+    Piece ``k`` covers ``t0[k] <= t < t0[k + 1]`` (the last piece has no end): the reference
+    point is ``p0[k] + v[k] * (t - t0[k])``. The arrays are read-only. Tracks compare by
+    identity (``eq=False``: element-wise array comparison has no single truth value).
 
     Attributes
     ----------
@@ -39,6 +43,17 @@ class Track:
     p0: np.ndarray
     v: np.ndarray
     shape: np.ndarray
+
+    def __post_init__(self):
+        for name in ("t0", "p0", "v", "shape"):
+            arr = np.array(getattr(self, name), dtype=float)
+            arr.setflags(write=False)
+            object.__setattr__(self, name, arr)
+
+    @property
+    def end(self) -> float:
+        """Time from which the obstacle stands still forever (start of the last piece)."""
+        return float(self.t0[-1])
 
     def exists(self, t: float) -> bool:
         """True once the obstacle has appeared."""
@@ -63,10 +78,18 @@ class Track:
         """The occupied polygon at time ``t``."""
         return self.shape + self.position(t)
 
+    def positions(self, t) -> np.ndarray:
+        """Reference points at an array of times, shape ``(len(t), 2)`` (vectorised
+        :meth:`position`)."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        k = np.clip(np.searchsorted(self.t0, t, side="right") - 1, 0, None)
+        dt = np.maximum(t - self.t0[k], 0.0)
+        return self.p0[k] + self.v[k] * dt[:, None]
+
     def breakpoints(self, t_from: float, t_to: float) -> np.ndarray:
-        """Times in (t_from, t_to) where the velocity changes."""
+        """Times in (t_from, t_to) where the velocity changes (including ``appear``)."""
         b = self.t0[(self.t0 > t_from) & (self.t0 < t_to)]
-        return b
+        return b.copy()
 
 
 def track_of(obs: DynamicObstacle) -> Track:

@@ -19,7 +19,10 @@ Examples
 
 from __future__ import annotations
 
+import difflib
 import json
+import math
+import re
 from importlib import resources
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -56,9 +59,23 @@ Polygon = Annotated[list[Point], Field(min_length=3)]
 
 
 def _polygon_problem(coords: list[list[float]]) -> str | None:
-    """Return why ``coords`` is not a simple polygon, or None when it is one."""
+    """Return why ``coords`` is not a simple polygon, or None when it is one.
+
+    All-collinear vertices are reported as a zero-area polygon (rather than as the
+    self-intersection that a flat ring also is); the rest is
+    :func:`gwac.geometry.polygon_problem`.
+    """
     from .geometry import polygon_problem
 
+    pts = [(float(x), float(y)) for x, y in coords]
+    distinct = sorted(set(pts))
+    if len(distinct) >= 3:
+        (x0, y0), far = distinct[0], distinct[-1]
+        dx, dy = far[0] - x0, far[1] - y0
+        scale = math.hypot(dx, dy)
+        if all(abs(dx * (y - y0) - dy * (x - x0)) <= 1e-12 * scale * max(scale, 1.0)
+               for x, y in distinct):
+            return "polygon has zero area (all its vertices lie on one line)"
     return polygon_problem(coords)
 
 
@@ -121,8 +138,8 @@ class Robot(BaseModel):
     @model_validator(mode="after")
     def _max_speed_at_least_speed(self) -> Robot:
         if self.max_speed < self.speed:
-            raise ValueError(
-                f"max_speed ({self.max_speed:g}) must be >= speed ({self.speed:g})"
+            raise _Located(
+                f"must be >= speed ({self.speed:g}), got {self.max_speed:g}", ("max_speed",)
             )
         return self
 
@@ -248,6 +265,63 @@ def _short(value: Any) -> str:
     return text if len(text) <= 40 else text[:37] + "..."
 
 
+def _what(value: Any) -> str:
+    """How a wrong value reads to someone who wrote YAML or JSON: ``text 'abc'``,
+    ``true (a boolean)``, ``an empty value``, ``a list of 3 items``, ..."""
+    if value is None:
+        return "an empty value (null)"
+    if isinstance(value, bool):
+        return f"{str(value).lower()} (a boolean)"
+    if isinstance(value, str):
+        return f"text {_short(value)}"
+    if isinstance(value, int):
+        return f"the integer {_short(value)}"
+    if isinstance(value, float):
+        return f"the number {value!r}"
+    if isinstance(value, dict):
+        return f"a mapping {_short(value)}"
+    if isinstance(value, list | tuple):
+        return f"a list {_short(list(value))}"
+    return f"{type(value).__name__} {_short(value)}"
+
+
+_POINT_FIELDS = ("start", "goal", "velocity")
+
+
+def _is_point(loc: tuple[Any, ...]) -> bool:
+    """True when ``loc`` is the location of an ``[x, y]`` point."""
+    if not loc:
+        return False
+    if loc[-1] in _POINT_FIELDS:
+        return True
+    if len(loc) == 3 and loc[0] == "static_obstacles":
+        return True
+    return len(loc) >= 2 and loc[-2] == "shape" and isinstance(loc[-1], int)
+
+
+def _is_polygon(loc: tuple[Any, ...]) -> bool:
+    """True when ``loc`` is the location of a polygon (a list of points)."""
+    return (len(loc) == 2 and loc[0] == "static_obstacles") or (bool(loc) and loc[-1] == "shape")
+
+
+def _length_problem(loc: tuple[Any, ...], kind: str, ctx: dict[str, Any], value: Any) -> str:
+    n = len(value) if hasattr(value, "__len__") else "?"
+    if loc == ("world",):
+        return f"expected [xmin, ymin, xmax, ymax] (4 numbers), got {n} items"
+    if _is_point(loc):
+        return f"expected a point [x, y] (2 numbers), got {n} item{'s' if n != 1 else ''}"
+    if _is_polygon(loc):
+        return f"a polygon needs at least 3 vertices [[x, y], ...], got {n}"
+    lo, hi = ctx.get("min_length"), ctx.get("max_length")
+    want = f"at least {lo}" if kind == "too_short" else f"at most {hi}"
+    return f"expected {want} items, got {n}"
+
+
+def _bound(value: Any) -> str:
+    return f"{value:g}" if isinstance(value, int | float) and not isinstance(value, bool) \
+        else str(value)
+
+
 def _describe(err: dict[str, Any]) -> tuple[str, str]:
     """Return (field path, problem) for one pydantic error."""
     loc = tuple(err.get("loc", ()))
@@ -263,39 +337,58 @@ def _describe(err: dict[str, Any]) -> tuple[str, str]:
         return field, "required field is missing"
     if kind == "extra_forbidden":
         allowed = _allowed_keys(loc)
-        hint = f" (allowed: {', '.join(allowed)})" if allowed else ""
-        return field, f"unknown key{hint}"
-    if kind in ("finite_number",):
+        guess = difflib.get_close_matches(str(loc[-1]), allowed, n=1) if allowed else []
+        hint = f"; did you mean {guess[0]!r}?" if guess else ""
+        listing = f" (allowed: {', '.join(allowed)})" if allowed else ""
+        return field, f"unknown key{hint}{listing}"
+    if kind == "invalid_key":
+        return (_format_loc(loc[:-1]) or "(top level)",
+                f"key {_short(value)} is not a name (keys must be text)")
+    if kind == "finite_number":
         return field, f"must be a finite number (got {_short(value)})"
+    if kind in ("float_type", "float_parsing") and isinstance(value, int) \
+            and not isinstance(value, bool):
+        return field, f"number is too large (got {_short(value)})"
     if kind in ("float_type", "int_type", "float_parsing", "int_parsing", "int_from_float"):
         want = "an integer" if kind.startswith("int") else "a number"
-        return field, f"expected {want}, got {type(value).__name__} {_short(value)}"
+        if _is_point(loc[:-1]) and isinstance(loc[-1], int):
+            want = "a number (a coordinate)"
+        return field, f"expected {want}, got {_what(value)}"
     if kind in ("list_type", "tuple_type"):
-        return field, f"expected a list, got {type(value).__name__} {_short(value)}"
+        if _is_point(loc):
+            return field, f"expected a point [x, y], got {_what(value)}"
+        if _is_polygon(loc):
+            return field, f"expected a polygon [[x, y], ...], got {_what(value)}"
+        return field, f"expected a list, got {_what(value)}"
     if kind in ("model_type", "model_attributes_type", "dict_type"):
-        return field, f"expected a mapping of fields, got {type(value).__name__} {_short(value)}"
+        return field, f"expected a mapping of fields, got {_what(value)}"
     if kind == "string_type":
-        return field, f"expected a string, got {type(value).__name__} {_short(value)}"
+        return field, f"expected text, got {_what(value)}"
     if kind in ("too_short", "too_long"):
-        n = len(value) if hasattr(value, "__len__") else "?"
-        lo, hi = ctx.get("min_length"), ctx.get("max_length")
-        if lo is not None and hi is not None and lo == hi:
-            want = f"exactly {lo}"
-        elif kind == "too_short":
-            want = f"at least {lo}"
-        else:
-            want = f"at most {hi}"
-        return field, f"expected {want} items, got {n}"
+        return field, _length_problem(loc, kind, ctx, value)
     if kind in ("greater_than", "greater_than_equal", "less_than", "less_than_equal"):
         op = {"greater_than": ">", "greater_than_equal": ">=", "less_than": "<",
               "less_than_equal": "<="}[kind]
-        bound = next(iter(ctx.values())) if ctx else "?"
+        bound = _bound(next(iter(ctx.values()))) if ctx else "?"
         return field, f"must be {op} {bound} (got {_short(value)})"
     if kind == "literal_error":
+        if loc == ("version",) and isinstance(value, str):
+            return field, f"expected the number {FORMAT_VERSION}, got {_what(value)}"
+        if loc == ("version",):
+            return field, (f"unsupported format version {_short(value)} "
+                           f"(this gwac reads version {FORMAT_VERSION})")
         return field, f"must be one of {ctx.get('expected', '?')} (got {_short(value)})"
     if kind == "value_error":
         return field, str(exc) if exc is not None else err.get("msg", "invalid value")
     return field, f"{err.get('msg', 'invalid value')} (got {_short(value)})"
+
+
+def _first_error(errors: list[dict[str, Any]]) -> dict[str, Any]:
+    """The error to report: an unknown key first (a typo also makes its field "missing")."""
+    for err in errors:
+        if err.get("type") == "extra_forbidden":
+            return err
+    return errors[0]
 
 
 # --------------------------------------------------------------------------------------
@@ -307,9 +400,16 @@ class _UniqueKeyLoader(yaml.SafeLoader):
 
 
 def _construct_mapping(loader: yaml.SafeLoader, node: yaml.MappingNode, deep: bool = False):
+    loader.flatten_mapping(node)  # YAML merge keys (<<: *anchor), as SafeLoader does
     mapping: dict[Any, Any] = {}
     for key_node, value_node in node.value:
         key = loader.construct_object(key_node, deep=deep)
+        try:
+            hash(key)
+        except TypeError:
+            raise yaml.constructor.ConstructorError(
+                None, None, "a key must be a name, not a list or mapping", key_node.start_mark
+            ) from None
         if key in mapping:
             mark = key_node.start_mark
             raise yaml.constructor.ConstructorError(
@@ -321,6 +421,12 @@ def _construct_mapping(loader: yaml.SafeLoader, node: yaml.MappingNode, deep: bo
 
 _UniqueKeyLoader.add_constructor(
     yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping
+)
+# YAML 1.1 (PyYAML) reads 1e3 and 2E-5 as text; read them as numbers, as YAML 1.2 and JSON do.
+_UniqueKeyLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"),
 )
 
 
@@ -338,6 +444,10 @@ def _parse_text(text: str, kind: str) -> Any:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
         problem = getattr(exc, "problem", None) or str(exc)
+        context = getattr(exc, "context", None)
+        if context and problem.startswith("but "):
+            problem = f"{context} {problem}"
+        problem = " ".join(problem.split())
         raise ScenarioError(f"malformed YAML{where}: {problem}") from None
 
 
@@ -412,7 +522,7 @@ def load_scenario(source: str | Path) -> Scenario:
     if b"\x00" in raw:
         raise ScenarioError("not a text file (binary data)", source=label)
     try:
-        text = raw.decode("utf-8")
+        text = raw.decode("utf-8-sig")
     except UnicodeDecodeError:
         raise ScenarioError("not a text file (not valid UTF-8)", source=label) from None
     if not text.strip():
@@ -437,14 +547,15 @@ def scenario_from_dict(data: Any, source: str | None = None) -> Scenario:
     """
     if not isinstance(data, dict):
         raise ScenarioError(
-            f"expected a mapping of fields at the top level, got {type(data).__name__}",
+            f"expected a mapping of fields (version, world, margin, robot, ...) at the top "
+            f"level, got {_what(data)}",
             source=source,
         )
     try:
         scn = Scenario.model_validate(data)
     except ValidationError as exc:
         errors = exc.errors()
-        field, problem = _describe(errors[0])
+        field, problem = _describe(_first_error(errors))
         more = f" (and {len(errors) - 1} more problem{'s' if len(errors) > 2 else ''})"
         raise ScenarioError(problem + (more if len(errors) > 1 else ""), field=field,
                             source=source) from None
@@ -460,7 +571,8 @@ def _check_scene(scn: Scenario, source: str | None) -> None:
         p = getattr(scn.robot, name)
         if not inside_world(p, scn.world):
             raise ScenarioError(
-                f"({p[0]:g}, {p[1]:g}) is outside the world {scn.world}",
+                f"({p[0]:g}, {p[1]:g}) is outside the world "
+                f"[{', '.join(f'{v:g}' for v in scn.world)}]",
                 field=f"robot.{name}", source=source)
         inside = obstacles_containing(p, polys)
         if inside:

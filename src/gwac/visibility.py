@@ -22,17 +22,17 @@ import numpy as np
 
 from .geometry import (
     Packed,
-    count_matrix,
     enlarge_all,
     pack_polygons,
-    points_strictly_inside,
+    points_inside_any,
     tolerance,
+    visibility_matrices,
 )
 
 if TYPE_CHECKING:  # pragma: no cover
     from .scenario import Scenario
 
-__all__ = ["VisibilityGraph", "build_visibility", "build_visibility_from"]
+__all__ = ["VisibilityGraph", "build_visibility", "build_visibility_from", "node_usable"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -117,6 +117,18 @@ def build_visibility(scn: Scenario) -> VisibilityGraph:
     )
 
 
+def node_usable(nodes: np.ndarray, packed: Packed, world, tol: float) -> np.ndarray:
+    """True for nodes in the closed world and not strictly inside any enlarged obstacle."""
+    xmin, ymin, xmax, ymax = world
+    in_world = (
+        (nodes[:, 0] >= xmin - tol)
+        & (nodes[:, 0] <= xmax + tol)
+        & (nodes[:, 1] >= ymin - tol)
+        & (nodes[:, 1] <= ymax + tol)
+    )
+    return in_world & ~points_inside_any(nodes, packed, tol)
+
+
 def build_visibility_from(polygons, start, goal, world) -> VisibilityGraph:
     """Build the graph from enlarged polygons, start, goal and world (xmin, ymin, xmax, ymax)."""
     polygons = [np.asarray(p, dtype=float) for p in polygons]
@@ -127,21 +139,8 @@ def build_visibility_from(polygons, start, goal, world) -> VisibilityGraph:
         [np.repeat(np.arange(len(polygons)), [len(p) for p in polygons]), [-1, -1]]
     ).astype(np.int64)
     packed = pack_polygons(polygons)
-    B = count_matrix(nodes, packed, tol)
-    xmin, ymin, xmax, ymax = world
-    in_world = (
-        (nodes[:, 0] >= xmin - tol)
-        & (nodes[:, 0] <= xmax + tol)
-        & (nodes[:, 1] >= ymin - tol)
-        & (nodes[:, 1] <= ymax + tol)
-    )
-    inside_other = points_strictly_inside(nodes, packed, tol).any(axis=1)
-    usable = in_world & ~inside_other
-    diff = nodes[:, None, :] - nodes[None, :, :]
-    length = np.hypot(diff[..., 0], diff[..., 1])
-    ok = (B == 0) & usable[:, None] & usable[None, :]
-    np.fill_diagonal(ok, False)
-    A = np.where(ok, length, -1.0)
+    usable = node_usable(nodes, packed, world, tol)
+    A, B = visibility_matrices(nodes, usable, packed, tol)
     return VisibilityGraph(
         nodes=nodes, obstacle=obstacle, polygons=polygons, usable=usable, A=A, B=B,
         world=tuple(float(v) for v in world), tol=tol, packed=packed,

@@ -1,0 +1,416 @@
+"""Independent safety audit of an executed trajectory, exact and continuous in time.
+
+The audit answers one question about a run: did the robot keep at least ``margin`` from every
+raw obstacle shape (static polygons and moving obstacles at their ground-truth positions), at
+every instant, and stay inside the world? It reads only the scenario (raw shapes, the moving
+obstacles' legs through :func:`gwac.motion.track_of`) and the trajectory; it uses none of the
+planner's enlarged polygons or compiled kernels, only shapely.
+
+Method
+------
+The trajectory ``[t, x, y]`` rows mean straight motion at constant speed between consecutive
+rows. Time is split at every row and at every velocity change of each moving obstacle. On each
+piece the robot's position *relative* to the obstacle's reference point moves on a straight
+segment, so the smallest distance over the piece is the distance between that segment and the
+obstacle's shape at its reference position, which shapely computes exactly. All pieces of all
+obstacles are built as one array of LineStrings and measured with one ``shapely.distance`` call.
+For a violating piece, the first instant the clearance drops below ``margin`` is found
+analytically: the first time the relative segment enters the ``margin``-capsule of one of the
+shape's edges (the union of two discs and a rectangle).
+
+One tolerance, :func:`gwac.geometry.tolerance` of the world: a clearance of ``margin - tol`` or
+more passes (grazing at exactly ``margin`` is safe), and the robot may be up to ``tol`` outside
+the world rectangle. With ``margin <= tol`` (a point robot with no clearance) a piece violates
+when it enters the shape shrunk by ``tol - margin``: touching is safe, entering is not.
+
+Examples
+--------
+>>> from gwac.scenario import scenario_from_dict
+>>> scn = scenario_from_dict({
+...     "version": 1, "world": [0, 0, 10, 10], "margin": 1.0,
+...     "robot": {"start": [1, 1], "goal": [9, 1], "speed": 1, "max_speed": 2,
+...               "sensor_range": 5},
+...     "static_obstacles": [[[4, 2], [6, 2], [6, 4], [4, 4]]]})
+>>> audit(scn, [[0, 1, 1], [8, 9, 1]]).ok          # passes 1 m below the square: grazing
+True
+>>> r = audit(scn, [[0, 1, 1.5], [8, 9, 1.5]])   # 0.5 m below: too close from x = 4 - 0.866
+>>> r.ok, r.violations[0]["what"], round(r.violations[0]["t"], 6), r.min_clearance
+(False, 'static', 2.133975, 0.5)
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import shapely
+
+from .geometry import tolerance
+from .motion import track_of
+
+__all__ = ["AuditReport", "audit", "audit_run"]
+
+
+@dataclass(frozen=True)
+class AuditReport:
+    """Verdict of :func:`audit`.
+
+    Attributes
+    ----------
+    ok : bool
+        True when there is no violation at all.
+    min_clearance : float
+        Smallest distance from the robot to any raw obstacle shape (static or moving) over the
+        whole run; 0 when it touched or entered one; ``inf`` when there is no obstacle.
+    violations : list of dict
+        One dict per violation episode (a maximal run of consecutive violating pieces against
+        the same obstacle), in time order: ``{"t", "what", "index", "clearance"}``.
+
+        * ``t``: the earliest instant of the episode (the clearance first drops below
+          ``margin``; the robot first leaves the world).
+        * ``what``: ``"static"`` (``index`` in ``static_obstacles``), ``"dynamic"`` (``index``
+          in ``dynamic_obstacles``), ``"world"`` (``index`` None; ``clearance`` is the signed
+          distance to the world's border, negative outside), or ``"trajectory"`` (the
+          trajectory itself is malformed: a teleport, a row with equal time and another place,
+          or decreasing times; ``index`` is the offending row, ``clearance`` None, and a
+          ``"detail"`` string says what).
+        * ``clearance``: the smallest distance to the obstacle during the episode.
+    margin : float
+        The margin that was required.
+    """
+
+    ok: bool
+    min_clearance: float
+    violations: list[dict[str, Any]] = field(default_factory=list)
+    margin: float = 0.0
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain data for the run file: ``{"ok", "min_clearance", "violations"}``
+        (``min_clearance`` is None when infinite, since JSON has no infinity)."""
+        mc = self.min_clearance
+        return {
+            "ok": bool(self.ok),
+            "min_clearance": None if not math.isfinite(mc) else float(mc),
+            "violations": [dict(v) for v in self.violations],
+        }
+
+
+# --------------------------------------------------------------------------------------
+
+
+def _as_trajectory(trajectory) -> np.ndarray:
+    traj = np.asarray(trajectory, dtype=float)
+    if traj.ndim != 2 or traj.shape[1] != 3 or len(traj) == 0:
+        raise ValueError(f"trajectory must be a non-empty (k, 3) array of [t, x, y] rows, "
+                         f"got shape {traj.shape}")
+    if not np.all(np.isfinite(traj)):
+        row = int(np.flatnonzero(~np.all(np.isfinite(traj), axis=1))[0])
+        raise ValueError(f"trajectory row {row} is not finite: {traj[row].tolist()}")
+    if len(traj) == 1:
+        traj = np.vstack([traj, traj])
+    return traj
+
+
+def _first_entry(a: np.ndarray, b: np.ndarray, ring: np.ndarray, geom, thr: float) -> float:
+    """Smallest tau in [0, 1] where ``a + tau (b - a)`` comes closer than ``thr`` to ``geom``.
+
+    ``ring`` is the polygon's closed exterior ring (``ring[0] == ring[-1]``). The caller knows
+    the segment does come that close. Exact (closed form per edge capsule), with a fallback to
+    the segment's nearest point if rounding makes every capsule test miss.
+    """
+    d = b - a
+    if thr <= 0.0:
+        # no clearance required: the first point of the segment inside the shrunk shape
+        line = shapely.LineString([a, b]) if np.any(d != 0) else shapely.Point(a)
+        inner = geom.buffer(thr) if thr < 0 else geom
+        hit = shapely.intersection(line, inner)
+        length = float(np.hypot(*d))
+        if hit.is_empty or length == 0.0:
+            return 0.0
+        pts = shapely.get_coordinates(hit)
+        return float(np.min(np.hypot(*(pts - a).T)) / length)
+    if shapely.distance(shapely.Point(a), geom) < thr:
+        return 0.0
+    best = math.inf
+    dd = float(d @ d)
+    if dd > 0.0:
+        # discs around the vertices
+        w = a - ring[:-1]
+        qb = 2.0 * (w @ d)
+        qc = np.einsum("ij,ij->i", w, w) - thr * thr
+        disc = qb * qb - 4.0 * dd * qc
+        ok = disc > 0.0
+        if np.any(ok):
+            sq = np.sqrt(disc[ok])
+            t1 = (-qb[ok] - sq) / (2.0 * dd)
+            t2 = (-qb[ok] + sq) / (2.0 * dd)
+            good = (t2 > 0.0) & (t1 < 1.0)
+            if np.any(good):
+                best = min(best, float(np.max([0.0, np.min(t1[good])])))
+        # rectangles along the edges
+        e = ring[1:] - ring[:-1]
+        ln = np.hypot(e[:, 0], e[:, 1])
+        keep = ln > 0
+        e, ln, p = e[keep], ln[keep], ring[:-1][keep]
+        u = e / ln[:, None]
+        n = np.column_stack([-u[:, 1], u[:, 0]])
+        rel = a - p
+        lo = np.zeros(len(e))
+        hi = np.ones(len(e))
+        for vec, low, high in ((u, np.zeros(len(e)), ln), (n, -thr, thr)):
+            c0 = np.einsum("ij,ij->i", rel, vec)
+            c1 = vec @ d
+            with np.errstate(divide="ignore", invalid="ignore"):
+                ta = (low - c0) / c1
+                tb = (high - c0) / c1
+            moving = c1 != 0
+            t_in = np.where(moving, np.minimum(ta, tb), -np.inf)
+            t_out = np.where(moving, np.maximum(ta, tb), np.inf)
+            still_out = ~moving & ((c0 < low) | (c0 > high))
+            t_in = np.where(still_out, np.inf, t_in)
+            lo = np.maximum(lo, t_in)
+            hi = np.minimum(hi, t_out)
+        good = lo < hi
+        if np.any(good):
+            best = min(best, float(np.min(lo[good])))
+    if math.isfinite(best):
+        return min(max(best, 0.0), 1.0)
+    line = shapely.LineString([a, b]) if dd > 0 else shapely.Point(a)
+    near = shapely.get_coordinates(shapely.shortest_line(line, geom))[0]
+    return float(np.hypot(*(near - a)) / math.sqrt(dd)) if dd > 0 else 0.0
+
+
+def _episodes(order: np.ndarray, bad: np.ndarray) -> list[tuple[int, int]]:
+    """Maximal runs of consecutive violating pieces: (first, last) positions in ``order``."""
+    idx = np.flatnonzero(bad[order])
+    if len(idx) == 0:
+        return []
+    cuts = np.flatnonzero(np.diff(idx) > 1)
+    starts = np.concatenate([[idx[0]], idx[cuts + 1]])
+    ends = np.concatenate([idx[cuts], [idx[-1]]])
+    return list(zip(starts.tolist(), ends.tolist(), strict=True))
+
+
+def _bbox_gap(a, b, lo, hi):
+    """Distance between each segment's bounding box and a box ``[lo, hi]`` (a lower bound of
+    the segment-to-shape distance)."""
+    smin = np.minimum(a, b)
+    smax = np.maximum(a, b)
+    gap = np.maximum(0.0, np.maximum(lo - smax, smin - hi))
+    return np.hypot(gap[:, 0], gap[:, 1])
+
+
+def _too_close(lines, geoms, dist, thr):
+    """Boolean per piece: closer than ``thr`` (or, with ``thr <= 0``, entering the shape
+    shrunk by ``-thr``)."""
+    if thr > 0.0:
+        return dist < thr
+    shrunk = shapely.buffer(geoms, thr) if thr < 0 else geoms
+    return shapely.intersects(lines, shrunk) & ~shapely.is_empty(shrunk)
+
+
+def audit(scn, trajectory) -> AuditReport:
+    """Check an executed trajectory against the scenario's ground truth, exactly.
+
+    Parameters
+    ----------
+    scn : Scenario
+        The scenario (its raw static polygons, moving obstacles' legs, world and margin).
+    trajectory : array_like, shape (k, 3)
+        Rows ``[t, x, y]``; straight motion at constant speed between consecutive rows.
+
+    Returns
+    -------
+    AuditReport
+        ``ok`` is True when the robot kept at least ``margin - tol`` from every raw obstacle
+        at every instant, stayed in the world (within ``tol``) and the trajectory is
+        well-formed (times never decrease, no jump in zero time).
+
+    Raises
+    ------
+    ValueError
+        If ``trajectory`` is not a non-empty finite (k, 3) array.
+
+    Notes
+    -----
+    A moving obstacle is checked from its ``appear`` time on (including that instant) and
+    stands still after its last leg, forever. Equal consecutive times with the same place are
+    allowed (a zero-length wait); rows are not required to be distinct.
+    """
+    traj = _as_trajectory(trajectory)
+    tol = tolerance(scn.world)
+    margin = float(scn.margin)
+    thr = margin - tol
+    t = traj[:, 0]
+    P = traj[:, 1:]
+    A, B = P[:-1], P[1:]
+    ta, tb = t[:-1], t[1:]
+    dt = tb - ta
+    n = len(A)
+    violations: list[dict[str, Any]] = []
+
+    # -- the trajectory itself ---------------------------------------------------------
+    jump = np.hypot(*(B - A).T)
+    for i in np.flatnonzero(dt < 0):
+        violations.append({"t": float(ta[i]), "what": "trajectory", "index": int(i + 1),
+                           "clearance": None,
+                           "detail": f"time goes back from {ta[i]:g} to {tb[i]:g} s"})
+    for i in np.flatnonzero((dt == 0) & (jump > tol)):
+        violations.append({"t": float(ta[i]), "what": "trajectory", "index": int(i + 1),
+                           "clearance": None,
+                           "detail": f"jumps {jump[i]:g} m in zero time"})
+
+    # -- the world ---------------------------------------------------------------------
+    xmin, ymin, xmax, ymax = (float(v) for v in scn.world)
+
+    def sides(p):
+        return np.column_stack([p[:, 0] - xmin, xmax - p[:, 0], p[:, 1] - ymin, ymax - p[:, 1]])
+
+    SA, SB = sides(A), sides(B)
+    wclear = np.minimum(SA.min(axis=1), SB.min(axis=1))   # linear along a segment: ends
+    for s0, s1 in _episodes(np.arange(n), wclear < -tol):
+        # first time one side's signed clearance (linear in tau) drops below -tol
+        tau = 1.0
+        for sa, sb in zip(SA[s0], SB[s0], strict=True):
+            if sa < -tol:
+                tau = 0.0
+            elif sb < -tol:
+                tau = min(tau, (-tol - sa) / (sb - sa))
+        violations.append({"t": float(ta[s0] + tau * (tb[s0] - ta[s0])), "what": "world",
+                           "index": None, "clearance": float(np.min(wclear[s0:s1 + 1]))})
+
+    # -- all obstacle pieces, as one batch of relative segments -------------------------
+    rel_a: list[np.ndarray] = []
+    rel_b: list[np.ndarray] = []
+    t_lo: list[np.ndarray] = []
+    t_hi: list[np.ndarray] = []
+    kind: list[np.ndarray] = []      # 0 static, 1 dynamic
+    owner: list[np.ndarray] = []     # obstacle index
+    seq: list[np.ndarray] = []       # order of the piece in its obstacle's time line
+    shapes = []
+    rings = []
+
+    for k, poly in enumerate(scn.static_obstacles):
+        g = shapely.Polygon(np.asarray(poly, dtype=float))
+        shapes.append(g)
+        rings.append(np.asarray(g.exterior.coords))
+        rel_a.append(A)
+        rel_b.append(B)
+        t_lo.append(ta)
+        t_hi.append(tb)
+        kind.append(np.zeros(n, dtype=np.int8))
+        owner.append(np.full(n, k))
+        seq.append(np.arange(n))
+    n_static = len(shapes)
+
+    ok_time = dt >= 0
+    for k, obs in enumerate(scn.dynamic_obstacles):
+        tr = track_of(obs)
+        g = shapely.Polygon(tr.shape)
+        shapes.append(g)
+        rings.append(np.asarray(g.exterior.coords))
+        ends = np.append(tr.t0[1:], np.inf)
+        pa, pb, lo_l, hi_l, sq = [], [], [], [], []
+        for j in range(len(tr.t0)):
+            lo = np.maximum(ta, tr.t0[j])
+            hi = np.minimum(tb, ends[j])
+            keep = ok_time & (hi >= lo)
+            if not np.any(keep):
+                continue
+            ii = np.flatnonzero(keep)
+            lo, hi = lo[ii], hi[ii]
+            d = dt[ii]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                f_lo = np.where(d > 0, (lo - ta[ii]) / d, 0.0)
+                f_hi = np.where(d > 0, (hi - ta[ii]) / d, 1.0)
+            seg = B[ii] - A[ii]
+            r_lo = A[ii] + f_lo[:, None] * seg
+            r_hi = A[ii] + f_hi[:, None] * seg
+            o_lo = tr.p0[j] + tr.v[j] * (lo - tr.t0[j])[:, None]
+            o_hi = tr.p0[j] + tr.v[j] * (hi - tr.t0[j])[:, None]
+            pa.append(r_lo - o_lo)
+            pb.append(r_hi - o_hi)
+            lo_l.append(lo)
+            hi_l.append(hi)
+            sq.append(ii * (len(tr.t0) + 1) + j)
+        if not pa:
+            continue
+        order_key = np.concatenate(sq)
+        perm = np.argsort(order_key, kind="stable")
+        rel_a.append(np.concatenate(pa)[perm])
+        rel_b.append(np.concatenate(pb)[perm])
+        t_lo.append(np.concatenate(lo_l)[perm])
+        t_hi.append(np.concatenate(hi_l)[perm])
+        kind.append(np.ones(len(perm), dtype=np.int8))
+        owner.append(np.full(len(perm), k))
+        # consecutive in time <=> consecutive keys after sorting, except across a skipped
+        # (decreasing-time) row: renumber so that a gap in rows breaks an episode
+        key = order_key[perm]
+        row = key // (len(tr.t0) + 1)
+        brk = np.concatenate([[0], (np.diff(row) > 1).astype(int)])
+        seq.append(np.arange(len(perm)) + np.cumsum(brk))
+
+    min_clearance = math.inf
+    if rel_a:
+        ra = np.concatenate(rel_a)
+        rb = np.concatenate(rel_b)
+        lo_all = np.concatenate(t_lo)
+        hi_all = np.concatenate(t_hi)
+        kind_all = np.concatenate(kind)
+        owner_all = np.concatenate(owner)
+        seq_all = np.concatenate(seq)
+        geom_index = np.where(kind_all == 0, owner_all, n_static + owner_all)
+        # Exact distances only where they can matter: a piece whose bounding box is farther
+        # from the shape's bounding box than both the threshold and some piece's certain
+        # upper bound (distance to a shape vertex) can neither violate nor be the minimum.
+        lb = _bbox_gap(ra, rb, np.asarray([r.min(axis=0) for r in rings])[geom_index],
+                       np.asarray([r.max(axis=0) for r in rings])[geom_index])
+        near = np.argsort(lb)[:8]
+        ub = shapely.distance(shapely.linestrings(np.stack([ra[near], rb[near]], axis=1)),
+                              np.asarray(shapes, dtype=object)[geom_index[near]])
+        cand = np.flatnonzero(lb <= max(thr, float(np.min(ub))))
+        dist = lb.copy()
+        lines = np.empty(len(ra), dtype=object)
+        geoms = np.asarray(shapes, dtype=object)[geom_index[cand]]
+        lines[cand] = shapely.linestrings(np.stack([ra[cand], rb[cand]], axis=1))
+        dist[cand] = shapely.distance(lines[cand], geoms)
+        min_clearance = float(np.min(dist)) if len(dist) else math.inf
+        bad = np.zeros(len(ra), dtype=bool)
+        bad[cand] = _too_close(lines[cand], geoms, dist[cand], thr)
+        if np.any(bad):
+            for kd, name in ((0, "static"), (1, "dynamic")):
+                for k in np.unique(owner_all[bad & (kind_all == kd)]):
+                    sel = np.flatnonzero((kind_all == kd) & (owner_all == k))
+                    order = sel[np.argsort(seq_all[sel], kind="stable")]
+                    # pieces adjacent in time have consecutive seq numbers
+                    sq_sorted = seq_all[order]
+                    bad_sorted = bad[order]
+                    idx = np.flatnonzero(bad_sorted)
+                    cuts = np.flatnonzero((np.diff(idx) > 1)
+                                          | (np.diff(sq_sorted[idx]) > 1))
+                    starts = np.concatenate([[idx[0]], idx[cuts + 1]])
+                    ends = np.concatenate([idx[cuts], [idx[-1]]])
+                    gi = int(geom_index[order[0]])
+                    for s0, s1 in zip(starts, ends, strict=True):
+                        p = order[s0]
+                        tau = _first_entry(ra[p], rb[p], rings[gi], shapes[gi], thr)
+                        members = order[s0:s1 + 1]
+                        members = members[bad[members]]
+                        violations.append({
+                            "t": float(lo_all[p] + tau * (hi_all[p] - lo_all[p])),
+                            "what": name, "index": int(k),
+                            "clearance": float(np.min(dist[members])),
+                        })
+
+    violations.sort(key=lambda v: (v["t"], v["what"], -1 if v["index"] is None else v["index"]))
+    return AuditReport(ok=not violations, min_clearance=min_clearance, violations=violations,
+                       margin=margin)
+
+
+def audit_run(scn, run) -> AuditReport:
+    """:func:`audit` of a run: a ``Run`` object (``.trajectory``) or a run-file dict
+    (``["trajectory"]``)."""
+    traj = run["trajectory"] if isinstance(run, dict) else run.trajectory
+    return audit(scn, traj)

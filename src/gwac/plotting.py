@@ -1,0 +1,599 @@
+"""Figures and animations of scenes, plans, runs and GA convergence (matplotlib, Agg).
+
+This is the only module of gwac that imports matplotlib. Colours follow the paper's Figs. 4,
+12 and 13: static obstacles black, their enlargement blue, moving obstacles red at their start
+positions with their trajectories green; a wait position is a blue circle labelled with its
+waiting time, a detour (maneuver) is dashed purple.
+
+Every drawing function takes ``ax=None`` (a fresh figure is made when it is None) and
+returns the list of artists it made. Runs are accepted as a ``gwac.simulate.Run`` or as the
+dict of a run file (``run.json``, see the README).
+
+Examples
+--------
+>>> from gwac.scenario import load_scenario
+>>> from gwac.plotting import plot_scene, save_figure
+>>> scn = load_scenario("fig5")
+>>> artists = plot_scene(scn)
+>>> len(artists) > 0
+True
+"""
+
+from __future__ import annotations
+
+import shutil
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import numpy as np  # noqa: E402
+from matplotlib.animation import FFMpegWriter, FuncAnimation, PillowWriter  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+from matplotlib.lines import Line2D  # noqa: E402
+from matplotlib.patches import Circle, Patch  # noqa: E402
+from matplotlib.patches import Polygon as MPolygon  # noqa: E402
+
+from .errors import GwacError  # noqa: E402
+from .geometry import enlarge_all  # noqa: E402
+from .motion import track_of  # noqa: E402
+
+__all__ = [
+    "AnimationError",
+    "plot_scene",
+    "plot_plan",
+    "plot_run",
+    "plot_convergence",
+    "save_figure",
+    "animate_run",
+    "run_data",
+    "describe_event",
+]
+
+STATIC = "black"
+ENLARGED_EDGE = "#1f5fbf"
+ENLARGED_FACE = "#d6e4fa"
+MOVING = "#d62728"
+MOVING_PATH = "#2ca02c"
+PLANNED = "#ff7f0e"
+EXECUTED = "#e377c2"
+ACCEL = "#d4a017"
+DETOUR = "#7b2cbf"
+WAIT = "#1f5fbf"
+START = "#2ca02c"
+GOAL = "#ffbf00"
+
+FIGSIZE = (7.0, 7.0)
+DPI = 120
+
+
+class AnimationError(GwacError):
+    """An animation cannot be written (e.g. ``.mp4`` without ffmpeg on PATH)."""
+
+
+# --------------------------------------------------------------------------------------
+# helpers
+
+
+def _axes(ax):
+    """``ax``, or the axes of a fresh figure (not managed by pyplot)."""
+    if ax is not None:
+        return ax
+    fig = Figure(figsize=FIGSIZE, dpi=DPI)
+    return fig.add_subplot(1, 1, 1)
+
+
+def run_data(run: Any) -> dict[str, Any]:
+    """The run as plain data: ``run.to_dict()`` when it has one, else the mapping itself."""
+    if hasattr(run, "to_dict"):
+        return run.to_dict()
+    if isinstance(run, Mapping):
+        return dict(run)
+    raise TypeError(f"expected a Run or a run dict, got {type(run).__name__}")
+
+
+def _trajectory(data: Mapping[str, Any]) -> np.ndarray:
+    traj = np.asarray(data.get("trajectory") or [], dtype=float)
+    return traj.reshape(-1, 3) if traj.size else np.zeros((0, 3))
+
+
+def _finish(ax, scn, title: str | None) -> None:
+    x0, y0, x1, y1 = scn.world
+    pad = 0.01 * max(x1 - x0, y1 - y0)
+    ax.set_xlim(x0 - pad, x1 + pad)
+    ax.set_ylim(y0 - pad, y1 + pad)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    if title:
+        ax.set_title(title, fontsize=11)
+
+
+def _legend(ax, handles: list) -> Any:
+    leg = ax.legend(handles=handles, loc="upper left", fontsize=7.5, framealpha=0.85,
+                    handlelength=1.8, borderpad=0.4, labelspacing=0.3)
+    return leg
+
+
+def _scene_handles(scn, moving: bool = True) -> list:
+    h = [Patch(facecolor=STATIC, edgecolor=STATIC, label="static obstacle"),
+         Patch(facecolor=ENLARGED_FACE, edgecolor=ENLARGED_EDGE, label="enlargement")]
+    if moving and scn.dynamic_obstacles:
+        h.append(Patch(facecolor=MOVING, edgecolor=MOVING, label="moving obstacle (start)"))
+        h.append(Line2D([], [], color=MOVING_PATH, lw=1.2, label="its trajectory"))
+    h.append(Line2D([], [], ls="", marker="o", mfc=START, mec="black", ms=8, label="start"))
+    h.append(Line2D([], [], ls="", marker="*", mfc=GOAL, mec="black", ms=12, label="goal"))
+    return h
+
+
+# --------------------------------------------------------------------------------------
+# figures
+
+
+def plot_scene(scn, ax=None, graph=None, node_numbers: bool = False, *,
+               moving: bool = True, legend: bool = True, title: str | None = None) -> list:
+    """Draw a scene as in the paper's Figs. 4, 12 and 13.
+
+    Parameters
+    ----------
+    scn : Scenario
+    ax : matplotlib Axes, optional
+        Where to draw; a fresh figure is made when None.
+    graph : VisibilityGraph, optional
+        Its enlarged polygons and nodes are used (else the enlargement is computed).
+    node_numbers : bool
+        Label every node with its paper number (1..N obstacle vertices, N+1 start, N+2 goal).
+    moving : bool
+        Draw moving obstacles at their start positions and their trajectories (green).
+    legend : bool
+        Add a legend.
+    title : str, optional
+        Defaults to the scenario's name.
+
+    Returns
+    -------
+    list of matplotlib artists
+    """
+    ax = _axes(ax)
+    artists: list = []
+    polys = graph.polygons if graph is not None else enlarge_all(scn)
+    for enl in polys:
+        artists.append(ax.add_patch(MPolygon(np.asarray(enl), closed=True, fc=ENLARGED_FACE,
+                                             ec=ENLARGED_EDGE, lw=1.0, zorder=1)))
+    for raw in scn.static_obstacles:
+        artists.append(ax.add_patch(MPolygon(np.asarray(raw), closed=True, fc=STATIC,
+                                             ec=STATIC, lw=0.8, zorder=2)))
+    if moving:
+        for obs in scn.dynamic_obstacles:
+            tr = track_of(obs)
+            pts = tr.p0
+            (line,) = ax.plot(pts[:, 0], pts[:, 1], color=MOVING_PATH, lw=1.2, zorder=3)
+            artists.append(line)
+            if len(pts) > 1:
+                # an arrow head on the last moving leg shows the direction
+                moving_legs = np.flatnonzero(np.hypot(*tr.v.T) > 0)
+                if len(moving_legs):
+                    k = int(moving_legs[-1])
+                    a, b = pts[k], pts[k + 1]
+                    mid = a + 0.6 * (b - a)
+                    artists.append(ax.annotate(
+                        "", xy=mid + 1e-3 * (b - a), xytext=mid,
+                        arrowprops={"arrowstyle": "-|>", "color": MOVING_PATH, "lw": 1.0,
+                                    "mutation_scale": 10}, zorder=3))
+            artists.append(ax.add_patch(MPolygon(tr.polygon(tr.appear), closed=True,
+                                                 fc=MOVING, ec=MOVING, lw=0.8, zorder=4)))
+    sx, sy = scn.robot.start
+    gx, gy = scn.robot.goal
+    artists += ax.plot([sx], [sy], ls="", marker="o", mfc=START, mec="black", ms=8, zorder=6)
+    artists += ax.plot([gx], [gy], ls="", marker="*", mfc=GOAL, mec="black", ms=13, zorder=6)
+    if node_numbers:
+        artists += _node_labels(scn, ax, graph, polys)
+    _finish(ax, scn, scn.name if title is None else title)
+    if legend:
+        artists.append(_legend(ax, _scene_handles(scn, moving)))
+    return artists
+
+
+def _node_labels(scn, ax, graph, polys) -> list:
+    x0, y0, x1, y1 = scn.world
+    off = 0.012 * max(x1 - x0, y1 - y0)
+    out = []
+    if graph is not None:
+        nodes = np.asarray(graph.nodes)
+        owners = list(graph.obstacle)
+    else:
+        nodes = np.vstack([*polys, [scn.robot.start, scn.robot.goal]]) if polys else \
+            np.asarray([scn.robot.start, scn.robot.goal], float)
+        owners = [k for k, p in enumerate(polys) for _ in range(len(p))] + [-1, -1]
+    centers = [np.mean(p, axis=0) for p in polys]
+    for i, (x, y) in enumerate(nodes):
+        k = owners[i]
+        if k >= 0:
+            d = np.array([x, y]) - centers[k]
+            d = d / (np.hypot(*d) or 1.0)
+        else:
+            d = np.array([0.7, -0.7])
+        out.append(ax.text(x + d[0] * off, y + d[1] * off, str(i + 1), fontsize=6.5,
+                           color="#102a6b", ha="center", va="center", zorder=7))
+    return out
+
+
+def plot_plan(scn, result, ax=None, graph=None, node_numbers: bool = False) -> list:
+    """Draw the scene and a planned path (a ``PlanResult`` or its dict).
+
+    Returns
+    -------
+    list of matplotlib artists
+    """
+    ax = _axes(ax)
+    data = result.to_dict() if hasattr(result, "to_dict") else dict(result)
+    method = data.get("method", "")
+    length = data.get("length")
+    title = f"{scn.name or 'scene'}: {method} path"
+    if length is not None and np.isfinite(length):
+        title += f", {length:.2f} m"
+    artists = plot_scene(scn, ax=ax, graph=graph, node_numbers=node_numbers, legend=False,
+                         title=title)
+    path = np.asarray(data.get("path") or [], float).reshape(-1, 2)
+    ok = data.get("status", "ok") == "ok"
+    if len(path):
+        artists += ax.plot(path[:, 0], path[:, 1], color=PLANNED, lw=2.2,
+                           ls="-" if ok else ":", marker="o", ms=3.5, zorder=5)
+    handles = _scene_handles(scn) + [Line2D([], [], color=PLANNED, lw=2.2, marker="o", ms=3.5,
+                                            label=f"planned path ({method})"
+                                            if ok else "best infeasible path")]
+    artists.append(_legend(ax, handles))
+    return artists
+
+
+def _stretches(traj: np.ndarray, cruise: float) -> tuple[list, list]:
+    """Waits (place, duration) and accelerated stretches (points, speed) of a trajectory."""
+    waits: list[tuple[np.ndarray, float]] = []
+    fast: list[tuple[np.ndarray, float]] = []
+    if len(traj) < 2:
+        return waits, fast
+    dt = np.diff(traj[:, 0])
+    dist = np.hypot(*np.diff(traj[:, 1:], axis=0).T)
+    scale = max(np.ptp(traj[:, 1:], axis=0).max(), 1.0)
+    still = (dist <= 1e-9 * scale) & (dt > 1e-9)
+    speed = np.where(dt > 1e-12, dist / np.maximum(dt, 1e-12), 0.0)
+    quick = (~still) & (speed > cruise * 1.02)
+    i = 0
+    n = len(dt)
+    while i < n:
+        if still[i]:
+            j = i
+            while j + 1 < n and still[j + 1]:
+                j += 1
+            waits.append((traj[i, 1:], float(traj[j + 1, 0] - traj[i, 0])))
+            i = j + 1
+        elif quick[i]:
+            j = i
+            while j + 1 < n and quick[j + 1]:
+                j += 1
+            pts = traj[i:j + 2, 1:]
+            d = dist[i:j + 1].sum()
+            t = traj[j + 1, 0] - traj[i, 0]
+            fast.append((pts, float(d / t) if t > 0 else float(speed[i])))
+            i = j + 1
+        else:
+            i += 1
+    return waits, fast
+
+
+def plot_run(scn, run, ax=None) -> list:
+    """Draw a simulated run as in the paper's Fig. 12(b).
+
+    The scene, the planned path (thin, dotted), the executed trajectory, wait positions as
+    blue circles labelled with their waiting times, accelerated stretches marked with their
+    speed, and detours (maneuver events) dashed purple.
+
+    Parameters
+    ----------
+    scn : Scenario
+    run : Run or dict
+        A ``gwac.simulate.Run`` or the dict of a run file.
+    ax : matplotlib Axes, optional
+
+    Returns
+    -------
+    list of matplotlib artists
+    """
+    ax = _axes(ax)
+    data = run_data(run)
+    status = data.get("status", "?")
+    arrival = data.get("arrival_time_s")
+    title = f"{scn.name or 'scene'}: run {status}"
+    if arrival is not None and status == "reached":
+        title += f" in {arrival:.1f} s"
+    if data.get("total_wait_s"):
+        title += f", waited {data['total_wait_s']:.2f} s"
+    artists = plot_scene(scn, ax=ax, legend=False, title=title)
+    x0, y0, x1, y1 = scn.world
+    size = max(x1 - x0, y1 - y0)
+    plan = data.get("plan") or {}
+    path = np.asarray(plan.get("path") or [], float).reshape(-1, 2)
+    handles = _scene_handles(scn)
+    if len(path):
+        artists += ax.plot(path[:, 0], path[:, 1], color=PLANNED, lw=1.3, ls=":", zorder=5)
+        handles.append(Line2D([], [], color=PLANNED, lw=1.3, ls=":", label="planned path"))
+    traj = _trajectory(data)
+    if len(traj):
+        artists += ax.plot(traj[:, 1], traj[:, 2], color=EXECUTED, lw=2.0, zorder=5)
+        handles.append(Line2D([], [], color=EXECUTED, lw=2.0, label="executed trajectory"))
+    for ev in data.get("events") or []:
+        if ev.get("kind") == "maneuver" and ev.get("path"):
+            det = np.asarray(ev["path"], float).reshape(-1, 2)
+            artists += ax.plot(det[:, 0], det[:, 1], color=DETOUR, lw=2.0, ls="--", zorder=6)
+    if any(ev.get("kind") == "maneuver" for ev in data.get("events") or []):
+        handles.append(Line2D([], [], color=DETOUR, lw=2.0, ls="--", label="detour (maneuver)"))
+    waits, fast = _stretches(traj, scn.robot.speed)
+    box = {"boxstyle": "round,pad=0.2", "fc": "white", "ec": "none", "alpha": 0.8}
+    for pts, v in fast:
+        artists += ax.plot(pts[:, 0], pts[:, 1], color=ACCEL, lw=3.5, zorder=5.5,
+                           solid_capstyle="butt")
+        mid = pts[len(pts) // 2] if len(pts) > 2 else pts.mean(axis=0)
+        artists.append(ax.annotate(f"{v:.1f} m/s", mid, xytext=(6, -10),
+                                   textcoords="offset points", fontsize=7.5, color="#7a5c00",
+                                   bbox=box, zorder=8))
+    if fast:
+        handles.append(Line2D([], [], color=ACCEL, lw=3.5, label="accelerated stretch"))
+    r = 0.012 * size
+    for k, (at, dur) in enumerate(waits):
+        artists.append(ax.add_patch(Circle(at, r, fc="none", ec=WAIT, lw=1.8, zorder=7)))
+        dy = 10 if k % 2 == 0 else -14
+        artists.append(ax.annotate(f"wait {dur:.2f} s", at, xytext=(8, dy),
+                                   textcoords="offset points", fontsize=7.5, color=WAIT,
+                                   bbox=box, zorder=8))
+    if waits:
+        handles.append(Line2D([], [], ls="", marker="o", mfc="none", mec=WAIT, mew=1.8, ms=8,
+                              label="wait position"))
+    artists.append(_legend(ax, handles))
+    return artists
+
+
+def _history_of(history: Any) -> tuple[dict[str, list], Any, Any]:
+    """(history, first feasible generation, best generation) from the accepted inputs."""
+    first = best = None
+    if hasattr(history, "extra"):
+        extra = history.extra
+        history = extra.get("history", {})
+        first, best = extra.get("first_feasible_generation"), extra.get("best_generation")
+    elif isinstance(history, Mapping) and "history" in history:
+        first = history.get("first_feasible_generation")
+        best = history.get("best_generation")
+        history = history["history"]
+    return dict(history), first, best
+
+
+def plot_convergence(history, ax=None, *, first_feasible: int | None = None,
+                     best_generation: int | None = None) -> list:
+    """Draw the GA's minimum and mean fitness per generation (the paper's Fig. 14).
+
+    Parameters
+    ----------
+    history : dict or PlanResult
+        ``{"min": [...], "mean": [...]}`` (one value per generation), or a GA
+        ``PlanResult`` (or its dict), whose ``first_feasible_generation`` and
+        ``best_generation`` are then marked too.
+    ax : matplotlib Axes, optional
+    first_feasible, best_generation : int, optional
+        Generations to mark (override those found in a PlanResult).
+
+    Returns
+    -------
+    list of matplotlib artists
+
+    Notes
+    -----
+    Infeasible chromosomes carry the GA's penalty, so the values of early generations can be
+    orders of magnitude above the path lengths; the y axis is logarithmic when the values span
+    more than a factor of 20, and the first feasible generation is marked.
+    """
+    ax = _axes(ax)
+    hist, first0, best0 = _history_of(history)
+    first = first0 if first_feasible is None else first_feasible
+    best = best0 if best_generation is None else best_generation
+    mins = np.asarray(hist.get("min") or [], float)
+    means = np.asarray(hist.get("mean") or [], float)
+    artists: list = []
+    gens = np.arange(len(mins))
+    if len(means):
+        artists += ax.plot(np.arange(len(means)), means, color="#1f77b4", lw=1.5,
+                           label="mean of the generation")
+    if len(mins):
+        artists += ax.plot(gens, mins, color="#d62728", lw=2.0, label="minimum of the generation")
+    vals = np.concatenate([mins, means])
+    vals = vals[np.isfinite(vals) & (vals > 0)]
+    if len(vals) and vals.max() / vals.min() > 20:
+        ax.set_yscale("log")
+    if first is not None and first >= 0:
+        artists.append(ax.axvline(first, color="0.4", ls="--", lw=1.0,
+                                  label=f"first feasible (generation {first})"))
+    if best is not None and 0 <= best < len(mins):
+        artists += ax.plot([best], [mins[best]], ls="", marker="o", ms=7, mfc="none",
+                           mec="black", mew=1.5, label=f"best found (generation {best})")
+    if len(mins):
+        final = mins[-1]
+        artists.append(ax.annotate(f"{final:.2f}", (gens[-1], final), xytext=(-4, 8),
+                                   textcoords="offset points", ha="right", fontsize=8))
+    ax.set_xlabel("generation")
+    ax.set_ylabel("fitness (path length, m; infeasible: penalised)")
+    ax.set_title("GA convergence: minimum and mean per generation", fontsize=11)
+    ax.grid(True, which="both", alpha=0.3)
+    artists.append(ax.legend(fontsize=8, loc="upper right"))
+    return artists
+
+
+def save_figure(draw: Callable[[Any], Any], path: str | Path, *,
+                figsize: tuple[float, float] | None = None, dpi: int = DPI) -> Path:
+    """Call ``draw(ax)`` on a fresh figure's axes and save the figure to ``path``.
+
+    The format follows the extension (``.png``, ``.svg``, ``.pdf``).
+
+    Examples
+    --------
+    >>> import tempfile, os
+    >>> from gwac.scenario import load_scenario
+    >>> scn = load_scenario("fig5")
+    >>> out = os.path.join(tempfile.mkdtemp(), "scene.png")
+    >>> save_figure(lambda ax: plot_scene(scn, ax=ax), out).suffix
+    '.png'
+    """
+    fig = Figure(figsize=figsize or FIGSIZE, dpi=dpi)
+    ax = fig.add_subplot(1, 1, 1)
+    draw(ax)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path)
+    return path
+
+
+# --------------------------------------------------------------------------------------
+# animation
+
+
+def describe_event(ev: Mapping[str, Any]) -> str:
+    """One line in plain words for a run event."""
+    kind = ev.get("kind", "?")
+    k = ev.get("obstacle")
+    who = f"obstacle {k}" if k is not None else "an obstacle"
+    if kind == "detect":
+        return f"detected {who}"
+    if kind == "collision_predicted":
+        at = ev.get("at")
+        where = f" at ({at[0]:.1f}, {at[1]:.1f})" if at else ""
+        return f"collision predicted with {who}{where}"
+    if kind == "accelerate":
+        return f"accelerate to {ev.get('speed', float('nan')):.1f} m/s to pass {who}"
+    if kind == "wait":
+        return f"wait {ev.get('duration', float('nan')):.2f} s for {who}"
+    if kind == "maneuver":
+        return f"maneuver around {who}"
+    if kind == "rejoin":
+        return "rejoin the global path"
+    if kind == "cruise":
+        return "cruise"
+    if kind == "blocked":
+        return f"blocked: {ev.get('reason', '')}".rstrip(": ")
+    if kind == "reached":
+        return "goal reached"
+    return str(kind)
+
+
+def _position_at(traj: np.ndarray, t: float) -> np.ndarray:
+    if len(traj) == 0:
+        return np.array([np.nan, np.nan])
+    if t <= traj[0, 0]:
+        return traj[0, 1:].copy()
+    if t >= traj[-1, 0]:
+        return traj[-1, 1:].copy()
+    x = np.interp(t, traj[:, 0], traj[:, 1])
+    y = np.interp(t, traj[:, 0], traj[:, 2])
+    return np.array([x, y])
+
+
+def animate_run(scn, run, path: str | Path, *, frames: int | None = None,
+                fps: float = 12.0, dpi: int = 80) -> Path:
+    """Animate a run: GIF (Pillow) or MP4 (ffmpeg, when on PATH).
+
+    Shows the robot, its sensor circle, the moving obstacles at their ground-truth positions,
+    the path travelled, the latest decision as a caption and the clock.
+
+    Parameters
+    ----------
+    scn : Scenario
+    run : Run or dict
+    path : str or Path
+        ``.gif`` or ``.mp4``.
+    frames : int, optional
+        Number of frames (at a fixed time step over the run). Default: about 10 per second
+        of run time, between 100 and 160.
+    fps : float
+        Frames per second of the file.
+    dpi : int
+        Resolution (the figure is 7 x 7 inches).
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    AnimationError
+        For an unknown extension or ``.mp4`` without ffmpeg.
+    """
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in (".gif", ".mp4"):
+        raise AnimationError(f"{path}: animations are .gif or .mp4 (got {suffix or 'none'!r})")
+    if suffix == ".mp4" and shutil.which("ffmpeg") is None:
+        raise AnimationError(f"{path}: writing .mp4 needs ffmpeg on PATH; write a .gif instead")
+    data = run_data(run)
+    traj = _trajectory(data)
+    t_end = float(traj[-1, 0]) if len(traj) else 0.0
+    if frames is None:
+        frames = int(min(160, max(100, round(t_end * 1.0))))
+    frames = max(int(frames), 2)
+    times = np.linspace(0.0, t_end, frames)
+    events = sorted((ev for ev in (data.get("events") or []) if "t" in ev),
+                    key=lambda e: e["t"])
+    ev_times = np.array([e["t"] for e in events], float)
+
+    fig = Figure(figsize=FIGSIZE, dpi=dpi)
+    ax = fig.add_subplot(1, 1, 1)
+    plot_scene(scn, ax=ax, moving=False, legend=False, title=scn.name or "run")
+    for obs in scn.dynamic_obstacles:  # trajectories, faint
+        pts = track_of(obs).p0
+        ax.plot(pts[:, 0], pts[:, 1], color=MOVING_PATH, lw=0.8, alpha=0.5, zorder=3)
+    plan = data.get("plan") or {}
+    ppath = np.asarray(plan.get("path") or [], float).reshape(-1, 2)
+    if len(ppath):
+        ax.plot(ppath[:, 0], ppath[:, 1], color=PLANNED, lw=1.2, ls=":", zorder=5)
+    tracks = [track_of(o) for o in scn.dynamic_obstacles]
+    bodies = [ax.add_patch(MPolygon(tr.polygon(tr.appear), closed=True, fc=MOVING, ec=MOVING,
+                                    zorder=6, visible=False)) for tr in tracks]
+    (travelled,) = ax.plot([], [], color=EXECUTED, lw=2.0, zorder=7)
+    (robot,) = ax.plot([], [], ls="", marker="o", ms=7, mfc="#1f77b4", mec="black", zorder=9)
+    sensor = ax.add_patch(Circle(tuple(scn.robot.start), scn.robot.sensor_range, fc="#1f77b4",
+                                 alpha=0.08, ec="#1f77b4", lw=1.0, zorder=4))
+    box = {"boxstyle": "round,pad=0.3", "fc": "white", "ec": "0.6", "alpha": 0.9}
+    clock = ax.text(0.98, 0.02, "", transform=ax.transAxes, ha="right", va="bottom",
+                    fontsize=10, family="monospace", bbox=box, zorder=10)
+    caption = ax.text(0.02, 0.98, "", transform=ax.transAxes, ha="left", va="top",
+                      fontsize=9, bbox=box, zorder=10)
+    fig.tight_layout()
+
+    def update(i: int):
+        t = float(times[i])
+        for tr, body in zip(tracks, bodies, strict=True):
+            if tr.exists(t):
+                body.set_xy(tr.polygon(t))
+                body.set_visible(True)
+            else:
+                body.set_visible(False)
+        p = _position_at(traj, t)
+        past = traj[traj[:, 0] <= t, 1:] if len(traj) else np.zeros((0, 2))
+        pts = np.vstack([past, p]) if len(traj) else past
+        travelled.set_data(pts[:, 0], pts[:, 1])
+        robot.set_data([p[0]], [p[1]])
+        sensor.set_center((p[0], p[1]))
+        clock.set_text(f"t = {t:6.1f} s")
+        k = int(np.searchsorted(ev_times, t, side="right")) - 1
+        if k >= 0:
+            ev = events[k]
+            caption.set_text(f"{ev['t']:.1f} s: {describe_event(ev)}")
+        else:
+            caption.set_text("cruise along the global path")
+        return [*bodies, travelled, robot, sensor, clock, caption]
+
+    anim = FuncAnimation(fig, update, frames=frames, blit=False)
+    if suffix == ".gif":
+        writer = PillowWriter(fps=fps)
+    else:  # pragma: no cover - needs ffmpeg
+        writer = FFMpegWriter(fps=fps)
+    anim.save(str(path), writer=writer, dpi=dpi)
+    return path
