@@ -10,7 +10,7 @@ figures.
 Usage::
 
     .venv/bin/python benchmarks/ga.py [--runs 100] [--env env1 env2]
-        [--population 30] [--generations 100]
+        [--population 30] [--generations 100] [--literal]
 """
 
 from __future__ import annotations
@@ -70,12 +70,22 @@ def main(argv=None) -> None:
     ap.add_argument("--env", nargs="+", default=["env1", "env2"], choices=["env1", "env2"])
     ap.add_argument("--population", type=int, default=30)
     ap.add_argument("--generations", type=int, default=100)
+    ap.add_argument("--literal", action="store_true",
+                    help="operators take individuals from the parents only (literal Fig. 7)")
+    ap.add_argument("--variant", type=int, default=None,
+                    help="kernel variant bits (see gwac.ga._variant; --literal is 0)")
     args = ap.parse_args(argv)
+    if args.literal or args.variant is not None:
+        import gwac.ga
+
+        gwac.ga._variant = 0 if args.literal else args.variant
     config = GAConfig(population=args.population, generations=args.generations)
     t0 = time.perf_counter()
     rows = [run_env(env, args.runs, config) for env in args.env]
     print(f"GA (population {config.population}, {config.generations} generations, Table II "
-          f"rates), {args.runs} scenes per environment (scene seed = GA seed)\n")
+          f"rates{', literal operator sources' if args.literal else ''}"
+          f"{f', variant {args.variant}' if args.variant is not None else ''}), {args.runs} scenes "
+          f"per environment (scene seed = GA seed)\n")
     print("| environment | vertices (median) | optimal path vertices (median, max) | "
           "within 0.1 % of optimum | median ratio | worst ratio | median time (s) | "
           "paper time | median first feasible gen. | median best gen. | paper first / best "

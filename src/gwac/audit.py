@@ -182,12 +182,22 @@ def _first_entry(a: np.ndarray, b: np.ndarray, ring: np.ndarray, geom, thr: floa
     return float(np.hypot(*(near - a)) / math.sqrt(dd)) if dd > 0 else 0.0
 
 
-def _episodes(order: np.ndarray, bad: np.ndarray) -> list[tuple[int, int]]:
-    """Maximal runs of consecutive violating pieces: (first, last) positions in ``order``."""
-    idx = np.flatnonzero(bad[order])
+def _episodes(pos: np.ndarray, bad: np.ndarray, rows: np.ndarray | None = None,
+              ) -> list[tuple[int, int]]:
+    """Maximal runs of violating pieces adjacent in time, as (first, last) indices.
+
+    ``pos`` are the pieces' positions in their time line (adjacent pieces differ by one),
+    ``bad`` flags the violating ones, ``rows`` (optional) the trajectory row of each piece:
+    a run also breaks where rows jump by more than one. Returns index pairs into ``pos``.
+    """
+    idx = np.flatnonzero(bad)
     if len(idx) == 0:
         return []
-    cuts = np.flatnonzero(np.diff(idx) > 1)
+    p = pos[idx]
+    gap = np.diff(p) > 1
+    if rows is not None:
+        gap |= np.diff(rows[idx]) > 1
+    cuts = np.flatnonzero(gap)
     starts = np.concatenate([[idx[0]], idx[cuts + 1]])
     ends = np.concatenate([idx[cuts], [idx[-1]]])
     return list(zip(starts.tolist(), ends.tolist(), strict=True))
@@ -281,128 +291,98 @@ def audit(scn, trajectory) -> AuditReport:
         violations.append({"t": float(ta[s0] + tau * (tb[s0] - ta[s0])), "what": "world",
                            "index": None, "clearance": float(np.min(wclear[s0:s1 + 1]))})
 
-    # -- all obstacle pieces, as one batch of relative segments -------------------------
-    rel_a: list[np.ndarray] = []
-    rel_b: list[np.ndarray] = []
-    t_lo: list[np.ndarray] = []
-    t_hi: list[np.ndarray] = []
-    kind: list[np.ndarray] = []      # 0 static, 1 dynamic
-    owner: list[np.ndarray] = []     # obstacle index
-    seq: list[np.ndarray] = []       # order of the piece in its obstacle's time line
-    shapes = []
-    rings = []
-
-    for k, poly in enumerate(scn.static_obstacles):
-        g = shapely.Polygon(np.asarray(poly, dtype=float))
-        shapes.append(g)
-        rings.append(np.asarray(g.exterior.coords))
-        rel_a.append(A)
-        rel_b.append(B)
-        t_lo.append(ta)
-        t_hi.append(tb)
-        kind.append(np.zeros(n, dtype=np.int8))
-        owner.append(np.full(n, k))
-        seq.append(np.arange(n))
-    n_static = len(shapes)
-
-    ok_time = dt >= 0
-    for k, obs in enumerate(scn.dynamic_obstacles):
-        tr = track_of(obs)
-        g = shapely.Polygon(tr.shape)
-        shapes.append(g)
-        rings.append(np.asarray(g.exterior.coords))
-        ends = np.append(tr.t0[1:], np.inf)
-        pa, pb, lo_l, hi_l, sq = [], [], [], [], []
-        for j in range(len(tr.t0)):
-            lo = np.maximum(ta, tr.t0[j])
-            hi = np.minimum(tb, ends[j])
-            keep = ok_time & (hi >= lo)
-            if not np.any(keep):
-                continue
-            ii = np.flatnonzero(keep)
-            lo, hi = lo[ii], hi[ii]
-            d = dt[ii]
-            with np.errstate(divide="ignore", invalid="ignore"):
-                f_lo = np.where(d > 0, (lo - ta[ii]) / d, 0.0)
-                f_hi = np.where(d > 0, (hi - ta[ii]) / d, 1.0)
-            seg = B[ii] - A[ii]
-            r_lo = A[ii] + f_lo[:, None] * seg
-            r_hi = A[ii] + f_hi[:, None] * seg
-            o_lo = tr.p0[j] + tr.v[j] * (lo - tr.t0[j])[:, None]
-            o_hi = tr.p0[j] + tr.v[j] * (hi - tr.t0[j])[:, None]
-            pa.append(r_lo - o_lo)
-            pb.append(r_hi - o_hi)
-            lo_l.append(lo)
-            hi_l.append(hi)
-            sq.append(ii * (len(tr.t0) + 1) + j)
-        if not pa:
-            continue
-        order_key = np.concatenate(sq)
-        perm = np.argsort(order_key, kind="stable")
-        rel_a.append(np.concatenate(pa)[perm])
-        rel_b.append(np.concatenate(pb)[perm])
-        t_lo.append(np.concatenate(lo_l)[perm])
-        t_hi.append(np.concatenate(hi_l)[perm])
-        kind.append(np.ones(len(perm), dtype=np.int8))
-        owner.append(np.full(len(perm), k))
-        # consecutive in time <=> consecutive keys after sorting, except across a skipped
-        # (decreasing-time) row: renumber so that a gap in rows breaks an episode
-        key = order_key[perm]
-        row = key // (len(tr.t0) + 1)
-        brk = np.concatenate([[0], (np.diff(row) > 1).astype(int)])
-        seq.append(np.arange(len(perm)) + np.cumsum(brk))
-
+    # -- static obstacles: the robot's own segments, through an STRtree -----------------
     min_clearance = math.inf
-    if rel_a:
-        ra = np.concatenate(rel_a)
-        rb = np.concatenate(rel_b)
-        lo_all = np.concatenate(t_lo)
-        hi_all = np.concatenate(t_hi)
-        kind_all = np.concatenate(kind)
-        owner_all = np.concatenate(owner)
-        seq_all = np.concatenate(seq)
-        geom_index = np.where(kind_all == 0, owner_all, n_static + owner_all)
+    static = [shapely.Polygon(np.asarray(p, dtype=float)) for p in scn.static_obstacles]
+    if static and n:
+        lines = shapely.linestrings(np.stack([A, B], axis=1))
+        tree = shapely.STRtree(static)
+        sarr = np.asarray(static, dtype=object)
+        # an upper bound of the smallest clearance, from a sample of rows, then every pair
+        # (segment, polygon) within reach of it or of the threshold, measured exactly
+        sample = np.unique(np.linspace(0, n - 1, min(n, 32)).astype(int))
+        ub = float(np.min(shapely.distance(lines[sample][:, None], sarr[None, :])))
+        li, pk = tree.query(lines, predicate="dwithin", distance=max(thr, ub) + tol)
+        if len(li):
+            geoms = sarr[pk]
+            d = shapely.distance(lines[li], geoms)
+            min_clearance = float(np.min(d))
+            bad = _too_close(lines[li], geoms, d, thr)
+            li, pk, d = li[bad], pk[bad], d[bad]
+            for k in np.unique(pk):
+                sel = np.argsort(li[pk == k], kind="stable")
+                rows, dk = li[pk == k][sel], d[pk == k][sel]
+                g = static[int(k)]
+                ring = np.asarray(g.exterior.coords)
+                for s0, s1 in _episodes(np.arange(len(rows)), np.ones(len(rows), bool), rows):
+                    i = int(rows[s0])
+                    tau = _first_entry(A[i], B[i], ring, g, thr)
+                    violations.append({"t": float(ta[i] + tau * (tb[i] - ta[i])),
+                                       "what": "static", "index": int(k),
+                                       "clearance": float(np.min(dk[s0:s1 + 1]))})
+
+    # -- moving obstacles: relative segments per (row interval x leg) piece --------------
+    ok_time = dt >= 0
+    pieces = []   # per obstacle: (rel_a, rel_b, lo, hi, row)
+    for obs in scn.dynamic_obstacles:
+        tr = track_of(obs)
+        ends = np.append(tr.t0[1:], np.inf)
+        lo = np.maximum(ta[:, None], tr.t0[None, :])           # (n, legs): row-major order
+        hi = np.minimum(tb[:, None], ends[None, :])            # = time order
+        keep = ok_time[:, None] & (hi >= lo)
+        row, j = np.nonzero(keep)
+        lo, hi = lo[row, j], hi[row, j]
+        d = dt[row]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            f_lo = np.where(d > 0, (lo - ta[row]) / d, 0.0)[:, None]
+            f_hi = np.where(d > 0, (hi - ta[row]) / d, 1.0)[:, None]
+        seg = B[row] - A[row]
+        ra = A[row] + f_lo * seg - (tr.p0[j] + tr.v[j] * (lo - tr.t0[j])[:, None])
+        rb = A[row] + f_hi * seg - (tr.p0[j] + tr.v[j] * (hi - tr.t0[j])[:, None])
+        pieces.append((ra, rb, lo, hi, row, shapely.Polygon(tr.shape)))
+    if pieces:
+        counts = [len(p[0]) for p in pieces]
+        owner = np.repeat(np.arange(len(pieces)), counts)
+        ra = np.concatenate([p[0] for p in pieces])
+        rb = np.concatenate([p[1] for p in pieces])
+        lo_all = np.concatenate([p[2] for p in pieces])
+        hi_all = np.concatenate([p[3] for p in pieces])
+        row_all = np.concatenate([p[4] for p in pieces])
+        shapes = np.asarray([p[5] for p in pieces], dtype=object)
+        rings = [np.asarray(g.exterior.coords) for g in shapes]
+        bmin = np.asarray([r.min(axis=0) for r in rings])[owner]
+        bmax = np.asarray([r.max(axis=0) for r in rings])[owner]
         # Exact distances only where they can matter: a piece whose bounding box is farther
-        # from the shape's bounding box than both the threshold and some piece's certain
-        # upper bound (distance to a shape vertex) can neither violate nor be the minimum.
-        lb = _bbox_gap(ra, rb, np.asarray([r.min(axis=0) for r in rings])[geom_index],
-                       np.asarray([r.max(axis=0) for r in rings])[geom_index])
-        near = np.argsort(lb)[:8]
-        ub = shapely.distance(shapely.linestrings(np.stack([ra[near], rb[near]], axis=1)),
-                              np.asarray(shapes, dtype=object)[geom_index[near]])
-        cand = np.flatnonzero(lb <= max(thr, float(np.min(ub))))
-        dist = lb.copy()
-        lines = np.empty(len(ra), dtype=object)
-        geoms = np.asarray(shapes, dtype=object)[geom_index[cand]]
-        lines[cand] = shapely.linestrings(np.stack([ra[cand], rb[cand]], axis=1))
-        dist[cand] = shapely.distance(lines[cand], geoms)
-        min_clearance = float(np.min(dist)) if len(dist) else math.inf
-        bad = np.zeros(len(ra), dtype=bool)
-        bad[cand] = _too_close(lines[cand], geoms, dist[cand], thr)
-        if np.any(bad):
-            for kd, name in ((0, "static"), (1, "dynamic")):
-                for k in np.unique(owner_all[bad & (kind_all == kd)]):
-                    sel = np.flatnonzero((kind_all == kd) & (owner_all == k))
-                    order = sel[np.argsort(seq_all[sel], kind="stable")]
-                    # pieces adjacent in time have consecutive seq numbers
-                    sq_sorted = seq_all[order]
-                    bad_sorted = bad[order]
-                    idx = np.flatnonzero(bad_sorted)
-                    cuts = np.flatnonzero((np.diff(idx) > 1)
-                                          | (np.diff(sq_sorted[idx]) > 1))
-                    starts = np.concatenate([[idx[0]], idx[cuts + 1]])
-                    ends = np.concatenate([idx[cuts], [idx[-1]]])
-                    gi = int(geom_index[order[0]])
-                    for s0, s1 in zip(starts, ends, strict=True):
-                        p = order[s0]
-                        tau = _first_entry(ra[p], rb[p], rings[gi], shapes[gi], thr)
-                        members = order[s0:s1 + 1]
-                        members = members[bad[members]]
-                        violations.append({
-                            "t": float(lo_all[p] + tau * (hi_all[p] - lo_all[p])),
-                            "what": name, "index": int(k),
-                            "clearance": float(np.min(dist[members])),
-                        })
+        # from the shape's bounding box than both the threshold and a known upper bound of
+        # the minimum can neither violate nor be the minimum.
+        lb = _bbox_gap(ra, rb, bmin, bmax)
+        if len(lb):
+            few = np.argpartition(lb, min(7, len(lb) - 1))[:8]
+            ub = shapely.distance(shapely.linestrings(np.stack([ra[few], rb[few]], axis=1)),
+                                  shapes[owner[few]])
+            cand = np.flatnonzero(lb <= max(thr, float(np.min(ub)), min_clearance))
+            lines = shapely.linestrings(np.stack([ra[cand], rb[cand]], axis=1))
+            geoms = shapes[owner[cand]]
+            dist = shapely.distance(lines, geoms)
+            if len(dist):
+                min_clearance = min(min_clearance, float(np.min(dist)))
+            bad = _too_close(lines, geoms, dist, thr)
+            for k in np.unique(owner[cand[bad]]):
+                mine = owner[cand] == k
+                c, dk, bk = cand[mine], dist[mine], bad[mine]
+                # c is in time order; pieces adjacent in time are adjacent in the obstacle's
+                # piece list (consecutive positions) and do not skip a row
+                pos = c - np.searchsorted(owner, k)
+                for s0, s1 in _episodes(pos, bk, row_all[c]):
+                    p = int(c[s0])
+                    g = shapes[k]
+                    tau = _first_entry(ra[p], rb[p], rings[k], g, thr)
+                    members = slice(s0, s1 + 1)
+                    violations.append({
+                        "t": float(lo_all[p] + tau * (hi_all[p] - lo_all[p])),
+                        "what": "dynamic", "index": int(k),
+                        "clearance": float(np.min(dk[members][bk[members]])),
+                    })
 
     violations.sort(key=lambda v: (v["t"], v["what"], -1 if v["index"] is None else v["index"]))
     return AuditReport(ok=not violations, min_clearance=min_clearance, violations=violations,

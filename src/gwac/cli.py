@@ -159,26 +159,37 @@ def cmd_graph(args) -> int:
 
 
 def _plan_summary(scn, graph, result, exact) -> list[str]:
+    """Table III-like lines: search space, best chromosome, length, time, optimum, ratio."""
+    ga = result.method == "ga"
     rows = [
-        ("Search space (number of vertices)", f"{graph.n_vertices}"),
-        ("Number of static obstacles", f"{len(scn.static_obstacles)}"),
+        ("The search space (number of vertices)", f"{graph.n_vertices}"),
         ("Number of dynamic obstacles", f"{len(scn.dynamic_obstacles)}"),
+        ("Number of static obstacles", f"{len(scn.static_obstacles)}"),
         ("Method", result.method + (f" (seed {result.extra['seed']})"
                                     if "seed" in result.extra else "")),
         ("Status", result.status.value),
-        ("Best chromosome" if result.method == "ga" else "Path (nodes)",
-         "[" + " ".join(str(v) for v in result.vertices) + "]"),
-        ("Path length (m)", f"{result.length:.4f}" if result.ok else "-"),
-        ("Computation time (s)", f"{result.compute_time_s:.6f}"),
     ]
-    if "first_feasible_generation" in result.extra:
+    chrom = "[" + " ".join(str(v) for v in result.vertices) + "]"
+    if ga:
+        rows.append(("GA best chromosome" if result.ok else "GA best (infeasible) chromosome",
+                     chrom))
+        rows.append(("Path length given by the genetic planner (m)",
+                     f"{result.length:.4f}" if result.ok else "-"))
+        rows.append(("Computation time of genetic planner (s)", f"{result.compute_time_s:.6f}"))
+        first = result.extra.get("first_feasible_generation")
         rows.append(("First feasible / best generation",
-                     f"{result.extra['first_feasible_generation']} / "
-                     f"{result.extra['best_generation']}"))
+                     f"{'-' if first is None else first} / {result.extra.get('best_generation')}"
+                     f" (of {result.extra.get('generations_run')})"))
+    else:
+        rows.append(("Path (nodes)", chrom))
+        rows.append(("Path length (m)", f"{result.length:.4f}" if result.ok else "-"))
+        rows.append(("Computation time (s)", f"{result.compute_time_s:.6f}"))
     if exact is not None and exact is not result:
         ratio = (result.length / exact.length if result.ok and exact.ok and exact.length > 0
                  else float("nan"))
-        rows.append(("Exact optimum (m)", f"{exact.length:.4f}" if exact.ok else "no path"))
+        rows.append(("Exact optimum (m)",
+                     (f"{exact.length:.4f} [" + " ".join(str(v) for v in exact.vertices) + "]")
+                     if exact.ok else "no path"))
         rows.append(("Ratio to optimum", f"{ratio:.6f}" if ratio == ratio else "-"))
     width = max(len(r[0]) for r in rows)
     return [f"{k:<{width}}  {v}" for k, v in rows]
@@ -201,7 +212,9 @@ def cmd_plan(args) -> int:
     maker = _progress_factory(args)
     if method == "ga" and maker is not None:
         bar = maker(ga.generations, "GA generations")
-        progress = bar.update
+
+        def progress(generation, best_fitness, _bar=bar):
+            _bar.update(generation, f"best fitness {best_fitness:.4f}")
     try:
         result = plan(scn, method, seed=seed, ga=ga, graph=graph, progress=progress)
     finally:
@@ -227,8 +240,8 @@ def cmd_plan(args) -> int:
             raise _Fail("--convergence needs --method ga (the exact planner has no history)")
         from .plotting import plot_convergence, save_figure
 
-        save_figure(lambda ax: plot_convergence(result.extra["history"], ax=ax),
-                    args.convergence)
+        save_figure(lambda ax: plot_convergence(result, ax=ax), args.convergence,
+                    figsize=(7.5, 4.5))
         _echo(args, f"wrote {args.convergence}")
     if not result.ok:
         if result.status.value == "no_path":
@@ -246,6 +259,12 @@ def cmd_simulate(args) -> int:
     _check_out(args.out, (".json",), "--out")
     _check_out(args.plot, (".png", ".svg", ".pdf"), "--plot")
     _check_out(args.animate, (".gif", ".mp4"), "--animate")
+    if args.animate and args.animate.lower().endswith(".mp4"):
+        import shutil
+
+        if shutil.which("ffmpeg") is None:
+            raise _Fail(f"{args.animate}: --animate .mp4 needs ffmpeg on PATH; "
+                        f"use a .gif instead")
     from .simulate import simulate, summary_lines
 
     if args.sensing_period is not None:
@@ -288,8 +307,13 @@ def cmd_generate(args) -> int:
         raise _Fail(f"--obstacles: must be >= 1 (got {args.obstacles})")
     if args.moving is not None and args.moving < 0:
         raise _Fail(f"--moving: must be >= 0 (got {args.moving})")
-    scn = generate_scene(args.like, n_obstacles=args.obstacles, n_moving=args.moving,
-                         seed=args.seed)
+    if args.seed < 0:
+        raise _Fail(f"--seed: must be >= 0 (got {args.seed})")
+    try:
+        scn = generate_scene(args.like, n_obstacles=args.obstacles, n_moving=args.moving,
+                             seed=args.seed)
+    except ValueError as exc:
+        raise _Fail(f"generate: {exc}") from None
     try:
         save_scenario(scn, args.out)
     except OSError as exc:
@@ -303,7 +327,13 @@ def cmd_generate(args) -> int:
 def cmd_demo(args) -> int:
     from .demo import run_demo
 
-    run_demo(args.out, quiet=args.quiet, progress=_progress_factory(args))
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise _Fail(f"{args.out}: --out must be a folder (a file of that name exists)")
+    try:
+        run_demo(out, quiet=args.quiet, progress=_progress_factory(args))
+    except OSError as exc:
+        raise _Fail(f"{args.out}: cannot write ({exc.strerror})") from None
     return EXIT_OK
 
 

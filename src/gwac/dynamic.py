@@ -103,6 +103,17 @@ def _halfplanes(hull: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.ascontiguousarray(n), np.ascontiguousarray(c)
 
 
+def _offset_vertices(n: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """Vertices of the convex polygon of half-planes ``n . x <= c`` given in CCW edge order
+    (vertex i is where edge i-1 meets edge i)."""
+    n0 = np.roll(n, 1, axis=0)
+    c0 = np.roll(c, 1)
+    det = n0[:, 0] * n[:, 1] - n0[:, 1] * n[:, 0]
+    x = (c0 * n[:, 1] - n0[:, 1] * c) / det
+    y = (n0[:, 0] * c - c0 * n[:, 0]) / det
+    return np.column_stack([x, y])
+
+
 def contact_interval(p0, p1, t0: float, t1: float, q0, v, hull, tol: float = ST_TOL):
     """Times when a robot moving p0 -> p1 during [t0, t1] is strictly inside a moving polygon.
 
@@ -312,6 +323,31 @@ def _first_hit(ks, kt, polys, cnt, bb, obs_of, active, tol):
 
 
 @njit(cache=True)
+def _first_speed(speeds, s_out, Lr, t0, vc, polys, cnt, bb, obs_of, tol):
+    """Index of the lowest speed that carries the robot over [0, s_out] (then cruise) with no
+    conflict before it leaves the stretch; -1 when none does."""
+    nobs = 0
+    for q in range(obs_of.shape[0]):
+        nobs = max(nobs, obs_of[q] + 1)
+    active = np.ones(nobs, dtype=np.bool_)
+    ks = np.empty(3)
+    kt = np.empty(3)
+    for i in range(speeds.shape[0]):
+        v = speeds[i]
+        t_end = t0 + s_out / v
+        ks[0] = 0.0
+        kt[0] = t0
+        ks[1] = s_out
+        kt[1] = t_end
+        ks[2] = max(Lr, s_out)
+        kt[2] = t_end + (ks[2] - s_out) / vc
+        t, s, o = _first_hit(ks, kt, polys, cnt, bb, obs_of, active, tol)
+        if o < 0 or t > t_end + 1e-9:
+            return i
+    return -1
+
+
+@njit(cache=True)
 def _start_windows(polys, cnt, bb, s_lo, s_hi, s_w, inv_v, maxv):
     """For every polygon, the open window of start times t_w for which the line
     t = t_w + (s - s_w) * inv_v, s in [s_lo, s_hi], enters it (nan when never)."""
@@ -375,10 +411,13 @@ class Sensed:
     shape: np.ndarray
     stopped_since: float | None = None
 
+    def __post_init__(self):
+        self.speed = float(math.hypot(self.v[0], self.v[1]))
+
     @property
     def stopped(self) -> bool:
         """True when its sensed velocity is zero."""
-        return bool(np.all(self.v == 0.0))
+        return self.speed == 0.0
 
     def position(self, t: float) -> np.ndarray:
         """Predicted reference point at time ``t``."""
@@ -408,6 +447,7 @@ class Route:
         self.seg_len = seg
         self.length = float(self.S[-1])
         self.rejoin = None if rejoin is None else np.asarray(rejoin, dtype=float)
+        self._segs = None
 
     def point_at(self, s) -> np.ndarray:
         """Point(s) at arc length ``s`` (clamped to the route)."""
@@ -429,6 +469,11 @@ class Route:
 
     def segments(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Start points, unit directions, arc offsets and lengths of the segments."""
+        if self._segs is None:
+            self._segs = self._segments()
+        return self._segs
+
+    def _segments(self):
         A = self.points[:-1]
         L = self.seg_len
         U = np.diff(self.points, axis=0) / np.where(L > 0, L, 1.0)[:, None]
@@ -457,6 +502,7 @@ class DynamicContext:
     horizon: float = FOREVER
     backoff: float = 1e-3
     hulls: dict = field(default_factory=dict)
+    _speeds: np.ndarray | None = None
 
     @classmethod
     def from_scenario(cls, scn, graph) -> DynamicContext:
@@ -473,16 +519,27 @@ class DynamicContext:
         )
 
     def hull(self, ob: Sensed, slack: float) -> np.ndarray:
-        """Convex enlarged shape (margin + slack) of a sensed obstacle, around its reference."""
-        key = (ob.index, round(slack, 6))
-        h = self.hulls.get(key)
-        if h is None:
-            h = convex_hull(enlarge_polygon(ob.shape, self.margin + slack, self.mode))
-            self.hulls[key] = h
-        return h
+        """Convex enlarged shape of a sensed obstacle around its reference point: the convex
+        hull of its enlargement by ``margin``, every edge pushed out by ``slack``."""
+        n, c = self.hull_hp(ob, slack)
+        return _offset_vertices(n, c)
 
-    def speeds(self) -> list[float]:
+    def hull_hp(self, ob: Sensed, slack: float) -> tuple[np.ndarray, np.ndarray]:
+        """Half-planes ``n . x <= c`` (outward unit normals, offsets) of :meth:`hull`."""
+        h = self.hulls.get(ob.index)
+        if h is None:
+            hull = convex_hull(enlarge_polygon(ob.shape, self.margin, self.mode))
+            h = _halfplanes(hull)
+            self.hulls[ob.index] = h
+        return h[0], h[1] + slack
+
+    def speeds(self) -> np.ndarray:
         """Candidate accelerated speeds, lowest first, up to ``max_speed``."""
+        if self._speeds is None:
+            self._speeds = np.asarray(self._speed_list(), dtype=float)
+        return self._speeds
+
+    def _speed_list(self) -> list[float]:
         out = []
         k = 1
         while True:
@@ -506,7 +563,7 @@ class ForbiddenMap:
 
     route: Route
     obstacles: list[int]
-    hulls: list[np.ndarray]
+    hp: list[tuple[np.ndarray, np.ndarray]]
     polys: np.ndarray
     cnt: np.ndarray
     bb: np.ndarray
@@ -516,13 +573,21 @@ class ForbiddenMap:
     t_hi: float
     maxv: int
 
+    def __post_init__(self):
+        self.active = np.ones(len(self.obstacles), dtype=np.bool_)
+
+    def hull(self, k: int) -> np.ndarray:
+        """Vertices of the shape used for obstacle position ``k``, around its reference."""
+        return _offset_vertices(*self.hp[k])
+
     def first_hit(self, knots: np.ndarray, skip: int = -1) -> tuple[float, float, int]:
         """Earliest conflict ``(t, s, k)`` of a schedule; ``k`` is a position in
         :attr:`obstacles` (-1 when safe). ``skip`` ignores one obstacle position."""
         if len(self.cnt) == 0 or len(knots) < 2:
             return math.inf, math.nan, -1
-        active = np.ones(len(self.obstacles), dtype=np.bool_)
+        active = self.active
         if skip >= 0:
+            active = active.copy()
             active[skip] = False
         k = np.ascontiguousarray(knots, dtype=float)
         t, s, o = _first_hit(k[:, 0], k[:, 1], self.polys, self.cnt, self.bb, self.obs_of,
@@ -579,7 +644,7 @@ class ForbiddenMap:
 
 
 def _slack(ctx: DynamicContext, ob: Sensed, vref: float) -> float:
-    return ctx.period * (float(np.hypot(*ob.v)) + vref)
+    return ctx.period * (ob.speed + vref)
 
 
 def forbidden_map(ctx: DynamicContext, route: Route, known: list[Sensed], t0: float,
@@ -590,17 +655,16 @@ def forbidden_map(ctx: DynamicContext, route: Route, known: list[Sensed], t0: fl
     inside the slack ring and must be allowed to move out of it).
     """
     plain = plain or set()
-    vref = max((float(np.hypot(*o.v)) for o in known), default=0.0)
-    hulls = [ctx.hull(o, 0.0 if o.index in plain else _slack(ctx, o, vref)) for o in known]
+    vref = max((o.speed for o in known), default=0.0)
+    hp = [ctx.hull_hp(o, 0.0 if o.index in plain else _slack(ctx, o, vref)) for o in known]
     A, U, S, L = route.segments()
     nobs = len(known)
     t_hi = t0 + ctx.horizon
     if nobs == 0 or len(L) == 0:
         z = np.zeros((0, 4, 2))
-        return ForbiddenMap(route, [o.index for o in known], hulls, z,
+        return ForbiddenMap(route, [o.index for o in known], hp, z,
                             np.zeros(0, np.int64), np.zeros((0, 4)), np.zeros(0, np.int64),
                             np.zeros(0, np.int64), t0, t_hi, 4)
-    hp = [_halfplanes(h) for h in hulls]
     HN = np.ascontiguousarray(np.concatenate([n for n, _ in hp]))
     HC = np.ascontiguousarray(np.concatenate([c for _, c in hp]))
     HOFF = np.zeros(nobs + 1, dtype=np.int64)
@@ -614,7 +678,7 @@ def forbidden_map(ctx: DynamicContext, route: Route, known: list[Sensed], t0: fl
     nseg = len(L)
     obs_of = np.tile(np.arange(nobs, dtype=np.int64), nseg)
     seg_of = np.repeat(np.arange(nseg, dtype=np.int64), nobs)
-    return ForbiddenMap(route, [o.index for o in known], hulls, polys, cnt, bb, obs_of, seg_of,
+    return ForbiddenMap(route, [o.index for o in known], hp, polys, cnt, bb, obs_of, seg_of,
                         t0, t_hi, maxv)
 
 
@@ -708,9 +772,10 @@ def decide(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
     pos = route.points[0]
     # Obstacles whose slack ring already holds the robot are taken without slack.
     plain = set()
+    vref = max((o.speed for o in known), default=0.0)
     for o in known:
-        h = ctx.hull(o, 0.0) + o.position(t0)
-        if _inside(pos, h, ctx.tol):
+        n, c = ctx.hull_hp(o, _slack(ctx, o, vref))
+        if np.all(n @ (pos - o.position(t0)) < c - ctx.tol):
             plain.add(o.index)
     fm = forbidden_map(ctx, route, known, t0, plain)
     meets = fm.meets(t0 + 2.0 * Lr / vc + 60.0)
@@ -724,17 +789,21 @@ def decide(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
                 "interval": [float(t_a), float(t_b) if t_b < fm.t_hi - 1 else math.inf]}
     ob = known[kh]
     # 4. accelerate
-    for v in ctx.speeds():
+    speeds = ctx.speeds()
+    i_ok = _first_speed(speeds, float(s_out), float(Lr), float(t0), vc, fm.polys, fm.cnt,
+                        fm.bb, fm.obs_of, ST_TOL) if len(speeds) and len(fm.cnt) else -1
+    if i_ok >= 0:
+        v = float(speeds[i_ok])
         t_end = t0 + s_out / v
         knots = _cruise_tail([(0.0, t0), (s_out, t_end)], Lr, vc)
-        t2, _, k2 = fm.first_hit(knots)
-        if k2 < 0 or t2 > t_end + 1e-9:
-            ev = {"kind": "accelerate", "obstacle": j, "speed": float(v),
-                  "from": _pt(pos), "to": _pt(route.point_at(s_out))}
-            return Decision("accelerate", route, knots, obstacle=j, speed=float(v),
-                            until=t_end, events=[conflict, ev], meets=meets)
+        ev = {"kind": "accelerate", "obstacle": j, "speed": v,
+              "from": _pt(pos), "to": _pt(route.point_at(s_out))}
+        return Decision("accelerate", route, knots, obstacle=j, speed=v,
+                        until=t_end, events=[conflict, ev], meets=meets)
     # 4'. wait (before the band, or here)
     trapped_reason = ""
+    stopped_trap = False
+    threats: list[int] = []
     candidates = []
     if s_in - ctx.backoff > 1e-9:
         candidates.append(s_in - ctx.backoff)
@@ -755,6 +824,7 @@ def decide(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
             if here and t0 - since >= ctx.trap_wait - 1e-9:
                 trapped_reason = (f"obstacle {j} stopped on the path, still there after "
                                   f"{ctx.trap_wait:g} s")
+                stopped_trap = True
                 break
             t_stop = since + ctx.trap_wait
             knots = np.array([[0.0, t0], [s_w, t_arr], [s_w, t_stop]]) if s_w > 0 else \
@@ -762,14 +832,18 @@ def decide(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
             t1, _, k1 = fm.first_hit(knots)
             if k1 >= 0:
                 trapped_reason = f"obstacle {fm.obstacles[k1]} threatens the waiting place"
+                threats.append(k1)
                 continue
             at = route.point_at(s_w)
             ev = {"kind": "wait", "obstacle": j, "duration": float(t_stop - t_arr), "at": _pt(at)}
             return Decision("wait", route, knots, obstacle=j, speed=vc, until=t_stop,
                             events=[conflict, ev], meets=meets, standing=here, wait_at=at)
-        t_w = _settle(fm, s_w, s_out, t0, t_arr, t_w, vc, Lr)
+        t_w, k1 = _settle(fm, s_w, s_out, t0, t_arr, t_w, vc)
         if t_w is None:
             trapped_reason = f"no safe waiting place before obstacle {j}"
+            if k1 >= 0:
+                trapped_reason = f"obstacle {fm.obstacles[k1]} threatens the waiting place"
+                threats.append(k1)
             continue
         pre = [(0.0, t0)] if s_w == 0 else [(0.0, t0), (s_w, t_arr)]
         knots = _cruise_tail(pre + [(s_w, t_w)], Lr, vc)
@@ -779,7 +853,24 @@ def decide(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
                         events=[conflict, ev], meets=meets, standing=here, wait_at=at)
     # 5. trapped: maneuver
     if allow_maneuver:
-        d = _maneuver(ctx, t0, route, known, kh, fm, s_out)
+        d = None
+        for k in dict.fromkeys([kh, *threats]):
+            d = _maneuver(ctx, t0, route, known, k, fm)
+            if d is not None:
+                break
+        if d is not None:
+            d.events.insert(0, conflict)
+            d.meets = sorted(set(d.meets) | set(meets))
+            return d
+        if stopped_trap:
+            # Stepping aside does not help against an obstacle that stays on the path.
+            stand = np.array([[0.0, t0], [0.0, t0 + ctx.trap_wait]])
+            if fm.first_hit(stand)[2] < 0:
+                reason = trapped_reason + " and no detour around it exists"
+                return Decision("blocked", route, np.array([[0.0, t0]]), obstacle=j,
+                                meets=meets, reason=reason,
+                                events=[conflict, {"kind": "blocked", "reason": reason}])
+        d = _evade(ctx, t0, route, known, j)
         if d is not None:
             d.events.insert(0, conflict)
             d.meets = sorted(set(d.meets) | set(meets))
@@ -798,21 +889,24 @@ def decide(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
                     events=[conflict, {"kind": "blocked", "reason": reason}])
 
 
-def _settle(fm: ForbiddenMap, s_w, s_out, t0, t_arr, t_w, vc, Lr) -> float | None:
-    """Check the wait-then-cross schedule exactly; nudge ``t_w`` over rounding; None if unsafe."""
+def _settle(fm: ForbiddenMap, s_w, s_out, t0, t_arr, t_w, vc) -> tuple[float | None, int]:
+    """Check the wait-then-cross schedule exactly; nudge ``t_w`` over rounding.
+
+    Returns ``(t_w, -1)``, or ``(None, k)`` when unsafe (``k`` the obstacle position that
+    threatens the waiting place, -1 if none does)."""
     for _ in range(4):
         pre = [(0.0, t0)] if s_w == 0 else [(0.0, t0), (s_w, t_arr)]
         knots = np.asarray(pre + [(s_w, t_w), (s_out, t_w + (s_out - s_w) / vc)])
         t1, s1, k1 = fm.first_hit(knots)
         if k1 < 0:
-            return t_w
-        if t1 < t_w - 1e-9:  # standing there is not safe
-            return None
+            return t_w, -1
+        if t1 < t_w - 1e-9:  # standing there (or getting there) is not safe
+            return None, (k1 if t1 >= t_arr - 1e-9 else -1)
         nxt = fm.earliest_start(s_w, s_out, t_w + 1e-6, vc)
         if math.isinf(nxt):
-            return None
+            return None, -1
         t_w = nxt + 1e-7
-    return None
+    return None, -1
 
 
 def _inside(p, poly, tol) -> bool:
@@ -828,11 +922,11 @@ def _push_out(poly: np.ndarray, eps: float) -> np.ndarray:
 
 
 def _maneuver(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed], kh: int,
-              fm: ForbiddenMap, s_out: float) -> Decision | None:
+              fm: ForbiddenMap) -> Decision | None:
     """Detour around obstacle ``known[kh]``: local Dijkstra, then wait/accelerate on it."""
     ob = known[kh]
     pos = route.points[0]
-    hull = fm.hulls[kh]
+    hull = fm.hull(kh)
     here = ob.position(t0)
     shapes = [hull + here]
     if not ob.stopped:
@@ -867,8 +961,13 @@ def _local_dijkstra(ctx, pos, route: Route, shape, radius, xmin, ymin, xmax, yma
     """Shortest detour from ``pos`` around ``shape`` to a later route vertex, or None."""
     tol = ctx.tol
     ring = _push_out(shape, ctx.backoff)
-    near = ctx.static_nodes[np.hypot(*(ctx.static_nodes - pos).T) <= radius + np.hypot(
-        *(route.points[-1] - pos)) * 0.0] if len(ctx.static_nodes) else np.zeros((0, 2))
+    sn = ctx.static_nodes
+    centre = shape.mean(axis=0)
+    if len(sn):
+        close = (np.hypot(*(sn - pos).T) <= radius) | (np.hypot(*(sn - centre).T) <= radius)
+        near = sn[close]
+    else:
+        near = np.zeros((0, 2))
     cand = np.vstack([ring, near]) if len(near) else ring
     inw = (cand[:, 0] >= xmin) & (cand[:, 0] <= xmax) & (cand[:, 1] >= ymin) & \
         (cand[:, 1] <= ymax)
@@ -921,3 +1020,53 @@ def _local_dijkstra(ctx, pos, route: Route, shape, radius, xmin, ymin, xmax, yma
     walk = walk[::-1]
     path = np.vstack([nodes[walk], rv[bi + 1:]])
     return path, rv[bi]
+
+
+def _evade(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
+           j: int) -> Decision | None:
+    """Last-resort maneuver: step aside (static-free, inside the world) at top speed to the
+    nearby place that stays safe longest, stand there, and decide again from there."""
+    pos = route.points[0]
+    xmin, ymin, xmax, ymax = ctx.world
+    vmax = ctx.max_speed
+    ang = np.linspace(0.0, 2 * np.pi, 16, endpoint=False)
+    dirs = np.column_stack([np.cos(ang), np.sin(ang)])
+    unit = max(ctx.margin, 1.0)
+    cand = np.concatenate([pos + dirs * d for d in (1.0 * unit, 2.5 * unit, 5.0 * unit)])
+    inw = (cand[:, 0] > xmin) & (cand[:, 0] < xmax) & (cand[:, 1] > ymin) & (cand[:, 1] < ymax)
+    cand = cand[inw]
+    if not len(cand):
+        return None
+    P = np.repeat(pos[None, :], len(cand), axis=0)
+    free = segments_free(P, cand, ctx.static_packed, ctx.tol)
+    nxt = route.points[1] if len(route.points) > 1 else pos
+    back = segments_free(cand, np.repeat(nxt[None, :], len(cand), axis=0), ctx.static_packed,
+                         ctx.tol)
+    best = None
+    for i in np.flatnonzero(free):
+        e = cand[i]
+        pts = [pos, e, *route.points[1:]] if back[i] else [pos, e, *route.points]
+        r = Route(pts)
+        d = float(np.hypot(*(e - pos)))
+        fm = forbidden_map(ctx, r, known, t0)
+        t_arr = t0 + d / vmax
+        far = t_arr + 10.0
+        th, _, kh = fm.first_hit(np.array([[0.0, t0], [d, t_arr], [d, far]]))
+        if kh >= 0 and th <= t_arr + 2 * ctx.period:
+            continue
+        safe = min(th, far) - t_arr
+        score = safe - 0.01 * d
+        if best is None or score > best[0]:
+            best = (score, r, d, t_arr, safe)
+    if best is None:
+        return None
+    _, r, d, t_arr, safe = best
+    t_stop = t_arr + max(ctx.period, 0.5 * safe)
+    knots = np.array([[0.0, t0], [d, t_arr], [d, t_stop]])
+    e = r.points[1]
+    ev = [{"kind": "maneuver", "obstacle": j, "path": [_pt(pos), _pt(e)]},
+          {"kind": "accelerate", "obstacle": j, "speed": float(vmax), "from": _pt(pos),
+           "to": _pt(e)},
+          {"kind": "wait", "obstacle": j, "duration": float(t_stop - t_arr), "at": _pt(e)}]
+    return Decision("maneuver", r, knots, obstacle=j, speed=vmax, until=t_stop, events=ev,
+                    wait_at=e)

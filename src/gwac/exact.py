@@ -1,40 +1,38 @@
 """The exact shortest path among enlarged polygons, without the full N x N matrices.
 
 The answer is the one Dijkstra gives on the paper's full matrix A (same length, a valid
-path), found with much less work by three exact reductions:
+path in the same node numbering), found with much less work by exact reductions:
 
 1. **Usable, convex vertices only.** A vertex inside another enlarged obstacle or outside the
    world is not a waypoint, and a shortest path bends only at convex corners of the obstacles
    (where it bends at a point, some polygon has a convex vertex there whose wedge lies inside
    the bend), so reflex (concave) vertices are dropped. Start and goal are always kept.
 2. **Tangent segments only.** At a bend vertex both neighbouring polygon vertices lie on one
-   side of each of the two path segments, so a segment is kept only when it is tangent at
+   side of each of the two path segments, so a segment is used only when it is tangent at
    both ends (neighbours on one side of its line, within the tolerance, or along an edge).
-3. **Ellipse bound.** A path of length at most ``bound`` only uses segments ``uv`` with
-   ``|su| + |uv| + |vg| <= bound`` (either direction). Rounds run Dijkstra on the segments
-   within a growing bound; a path no longer than the bound of its round is optimal, and a
-   path found above it sets the bound of the next (and last) round.
+3. **A* with lazy collision tests.** A* with the Euclidean distance to the goal (a
+   consistent heuristic, so the answer is Dijkstra's) generates a settled node's segments on
+   the fly and tests one for collisions only when it would improve the other end's tentative
+   distance and could still beat the goal's. Rounds with a growing bound on the length
+   (the last one unbounded) keep A* inside the ellipse of nodes whose distances from start
+   and to goal sum below the bound; a path found below its round's bound is optimal. Most
+   of the N^2 / 2 segments are never looked at, and few of those looked at are tested.
 
-Only the surviving segments are tested for collisions, with the grid kernels of
-:mod:`gwac.geometry` (walking the cells from one end, stopping at the first obstacle
-entered), and Dijkstra runs on the sparse edge list (``scipy.sparse.csgraph``). The
-tolerance conventions are those of :func:`gwac.geometry.tolerance`: touching is free,
-entering an interior is not.
+Collision tests use the grid kernels of :mod:`gwac.geometry` (walking the cells from one
+end, stopping at the first obstacle entered) with the tolerance conventions of
+:func:`gwac.geometry.tolerance`: touching is free, entering an interior is not.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import dijkstra
+from numba import njit
 
 from .geometry import (
-    PARALLEL_MIN_WORK,
     Grid,
+    _bbox_overlap,
     _enters_fast,
     _maxv,
-    _nchunks,
     _use_grid,
     _walk_count,
     pack_polygons,
@@ -44,10 +42,10 @@ from .visibility import node_usable
 
 __all__ = ["ExactPath", "exact_plan", "exact_plan_stats"]
 
-#: Slack of the first round, as a fraction of the start-goal distance.
-FIRST_SLACK = 0.06
-#: Growth of the slack after a round that found no path.
-SLACK_GROWTH = 3.0
+#: Bound of the first round above the start-goal distance, as a fraction of it.
+FIRST_SLACK = 0.01
+#: Growth of that slack after a round that found no path within its bound.
+SLACK_GROWTH = 4.0
 
 
 class ExactPath(tuple):
@@ -68,91 +66,117 @@ class ExactPath(tuple):
 
 
 @njit(cache=True, inline="always")
-def _side_ok(ux, uy, wx, wy, ax, ay, bx, by, tol):
-    """False only when a and b lie strictly on opposite sides of the line u-w."""
-    dx = wx - ux
-    dy = wy - uy
-    L = np.sqrt(dx * dx + dy * dy)
-    if L <= tol:
-        return True
-    oa = (dx * (ay - uy) - dy * (ax - ux)) / L
-    ob = (dx * (by - uy) - dy * (bx - ux)) / L
-    return not ((oa > tol and ob < -tol) or (oa < -tol and ob > tol))
+def _tangent(ux, uy, dx, dy, L, nb, i, tol):
+    """Segment from node i = (ux, uy) in direction (dx, dy), length L: False only when its
+    two polygon neighbours lie strictly (beyond tol) on opposite sides of the line."""
+    ca = dx * (nb[i, 1] - uy) - dy * (nb[i, 0] - ux)
+    cb = dx * (nb[i, 3] - uy) - dy * (nb[i, 2] - ux)
+    t = tol * L
+    return not ((ca > t and cb < -t) or (ca < -t and cb > t))
 
 
 @njit(cache=True)
-def _row(a, idx, X, Y, DS, DG, ISV, NB, bound, tol, n, V, off, bb, gx0, gy0, gh, gnx, gny,
-         gstart, gitems, use_grid, stamp, ts, out_v, out_ok, pos):
-    """Candidates (idx[a], idx[b]), b > a: within the bound and tangent at both ends.
+def _astar(X, Y, ISV, NB, s, g, V, off, bb, tol, gx0, gy0, gh, gnx, gny, gstart, gitems,
+           use_grid, bound):
+    """A* from s to g over the tangent segments between the m nodes (X, Y).
 
-    ``X, Y, DS, DG, ISV, NB`` are gathered in ``idx`` order. With ``pos < 0`` only count
-    the candidates; else write them from ``pos`` on, with their freedom.
+    The neighbours of a settled node are generated on the fly: every unsettled node, kept
+    when the segment is tangent at both ends, would improve its tentative distance and
+    could still beat the goal's and ``bound``; only then is the segment tested for
+    collisions (once: a pair is looked at only from the first of its two nodes to be
+    settled). The Euclidean heuristic is consistent, so the first time g is settled its
+    distance is optimal; paths not shorter than ``bound`` are not looked for (the goal's
+    distance is then inf). Returns (dist to g, pred, tests).
     """
-    ux, uy = X[a], Y[a]
-    dsu, dgu = DS[a], DG[a]
-    K = off.shape[0] - 1
-    cnt = 0
-    for b in range(a + 1, X.shape[0]):
-        r = bound - min(dsu + DG[b], DS[b] + dgu)
-        if r < 0.0:
-            continue
-        vx, vy = X[b], Y[b]
-        dx = vx - ux
-        dy = vy - uy
-        if dx * dx + dy * dy > r * r:
-            continue
-        if ISV[a] and not _side_ok(ux, uy, vx, vy, NB[a, 0], NB[a, 1], NB[a, 2], NB[a, 3],
-                                   tol):
-            continue
-        if ISV[b] and not _side_ok(vx, vy, ux, uy, NB[b, 0], NB[b, 1], NB[b, 2], NB[b, 3],
-                                   tol):
-            continue
-        if pos >= 0:
-            out_v[pos + cnt] = idx[b]
-            if use_grid:
-                c = _walk_count(ux, uy, vx, vy, V, off, bb, tol, gx0, gy0, gh, gnx, gny,
-                                gstart, gitems, stamp, idx[a] * n + idx[b], ts, True)
-            else:
-                c = 0
-                for k in range(K):
-                    if not (max(ux, vx) < bb[k, 0] - tol or min(ux, vx) > bb[k, 2] + tol
-                            or max(uy, vy) < bb[k, 1] - tol or min(uy, vy) > bb[k, 3] + tol):
-                        if _enters_fast(ux, uy, vx, vy, V, off[k], off[k + 1], tol, ts):
-                            c = 1
-                            break
-            out_ok[pos + cnt] = c == 0
-        cnt += 1
-    return cnt
-
-
-@njit(cache=True)
-def _rows_chunk(c0, step, idx, X, Y, DS, DG, ISV, NB, bound, tol, n, V, off, bb, gx0, gy0,
-                gh, gnx, gny, gstart, gitems, use_grid, counts, starts, out_v, out_ok, fill):
+    m = X.shape[0]
+    h = np.empty(m)
+    for i in range(m):
+        h[i] = np.hypot(X[i] - X[g], Y[i] - Y[g])
+    dist = np.full(m, np.inf)
+    pred = np.full(m, -1, dtype=np.int64)
+    done = np.zeros(m, dtype=np.bool_)
     K = off.shape[0] - 1
     stamp = np.full(max(K, 1), -1, dtype=np.int64)
     ts = np.empty(2 * _maxv(off) + 2)
-    for a in range(c0, idx.shape[0], step):
-        pos = starts[a] if fill else -1
-        c = _row(a, idx, X, Y, DS, DG, ISV, NB, bound, tol, n, V, off, bb, gx0, gy0, gh,
-                 gnx, gny, gstart, gitems, use_grid, stamp, ts, out_v, out_ok, pos)
-        if not fill:
-            counts[a] = c
-
-
-@njit(cache=True)
-def _rows_ser(idx, X, Y, DS, DG, ISV, NB, bound, tol, n, V, off, bb, gx0, gy0, gh, gnx,
-              gny, gstart, gitems, use_grid, counts, starts, out_v, out_ok, fill):
-    _rows_chunk(0, 1, idx, X, Y, DS, DG, ISV, NB, bound, tol, n, V, off, bb, gx0, gy0, gh,
-                gnx, gny, gstart, gitems, use_grid, counts, starts, out_v, out_ok, fill)
-
-
-@njit(cache=True, parallel=True)
-def _rows_par(idx, X, Y, DS, DG, ISV, NB, bound, tol, n, V, off, bb, gx0, gy0, gh, gnx,
-              gny, gstart, gitems, use_grid, counts, starts, out_v, out_ok, fill, nchunks):
-    for c in prange(nchunks):
-        _rows_chunk(c, nchunks, idx, X, Y, DS, DG, ISV, NB, bound, tol, n, V, off, bb, gx0,
-                    gy0, gh, gnx, gny, gstart, gitems, use_grid, counts, starts, out_v,
-                    out_ok, fill)
+    cap = 1024
+    hk = np.empty(cap)
+    hv = np.empty(cap, dtype=np.int64)
+    size = 1
+    hk[0] = h[s]
+    hv[0] = s
+    dist[s] = 0.0
+    tests = 0
+    while size > 0:
+        v = hv[0]
+        size -= 1
+        if size > 0:  # move the last entry to the root and sift it down
+            lk, lv = hk[size], hv[size]
+            i = 0
+            while True:
+                c = 2 * i + 1
+                if c >= size:
+                    break
+                if c + 1 < size and hk[c + 1] < hk[c]:
+                    c += 1
+                if hk[c] >= lk:
+                    break
+                hk[i], hv[i] = hk[c], hv[c]
+                i = c
+            hk[i], hv[i] = lk, lv
+        if done[v]:
+            continue
+        done[v] = True
+        if v == g:
+            break
+        dv = dist[v]
+        vx, vy = X[v], Y[v]
+        for x in range(m):
+            if done[x]:
+                continue
+            dx = X[x] - vx
+            dy = Y[x] - vy
+            L = np.sqrt(dx * dx + dy * dy)
+            nd = dv + max(L, 1e-300)
+            if nd >= dist[x] or nd + h[x] >= min(dist[g], bound):
+                continue
+            if L > tol:
+                if ISV[v] and not _tangent(vx, vy, dx, dy, L, NB, v, tol):
+                    continue
+                if ISV[x] and not _tangent(X[x], Y[x], -dx, -dy, L, NB, x, tol):
+                    continue
+            tests += 1
+            if use_grid:
+                blocked = _walk_count(vx, vy, X[x], Y[x], V, off, bb, tol, gx0, gy0, gh, gnx,
+                                      gny, gstart, gitems, stamp, tests, ts, True) > 0
+            else:
+                blocked = False
+                for k in range(K):
+                    if _bbox_overlap(vx, vy, X[x], Y[x], bb, k, tol):
+                        if _enters_fast(vx, vy, X[x], Y[x], V, off[k], off[k + 1], tol, ts):
+                            blocked = True
+                            break
+            if blocked:
+                continue
+            dist[x] = nd
+            pred[x] = v
+            if size == cap:
+                cap *= 2
+                hk2 = np.empty(cap)
+                hv2 = np.empty(cap, dtype=np.int64)
+                hk2[:size] = hk[:size]
+                hv2[:size] = hv[:size]
+                hk, hv = hk2, hv2
+            f = nd + h[x]
+            i = size  # push and sift up
+            size += 1
+            while i > 0:
+                p = (i - 1) // 2
+                if hk[p] <= f:
+                    break
+                hk[i], hv[i] = hk[p], hv[p]
+                i = p
+            hk[i], hv[i] = f, x
+    return dist[g], pred, tests
 
 
 @njit(cache=True)
@@ -200,83 +224,44 @@ def _prepare(polygons, start, goal, world):
     return nodes, packed, tol, nb, isvert, kept
 
 
-def _candidates(idx, nodes, isvert, nb, ds, dg, bound, tol, packed):
-    use_grid = _use_grid(packed)
-    g = packed.grid if use_grid else Grid(0.0, 0.0, 1.0, 1, 1, np.zeros(2, np.int64),
-                                          np.zeros(0, np.int64))
-    m = len(idx)
-    counts = np.zeros(m, dtype=np.int64)
-    starts = np.zeros(m, dtype=np.int64)
-    dummy_v = np.zeros(0, dtype=np.int64)
-    dummy_ok = np.zeros(0, dtype=np.bool_)
-    X = np.ascontiguousarray(nodes[idx, 0])
-    Y = np.ascontiguousarray(nodes[idx, 1])
-    common = (idx, X, Y, ds[idx], dg[idx], isvert[idx], np.ascontiguousarray(nb[idx]),
-              float(bound), float(tol), len(nodes), packed.V, packed.off, packed.bbox,
-              *g.args(), use_grid)
-    parallel = m * m // 2 >= PARALLEL_MIN_WORK
-    nch = _nchunks()
-    if parallel:
-        _rows_par(*common, counts, starts, dummy_v, dummy_ok, False, nch)
-    else:
-        _rows_ser(*common, counts, starts, dummy_v, dummy_ok, False)
-    starts[1:] = np.cumsum(counts)[:-1]
-    total = int(counts.sum())
-    out_v = np.zeros(total, dtype=np.int64)
-    out_ok = np.zeros(total, dtype=np.bool_)
-    if parallel:
-        _rows_par(*common, counts, starts, out_v, out_ok, True, nch)
-    else:
-        _rows_ser(*common, counts, starts, out_v, out_ok, True)
-    out_u = np.repeat(idx, counts)
-    return out_u[out_ok], out_v[out_ok], total
-
-
 def exact_plan_stats(polygons, start, goal, world) -> tuple[ExactPath, dict]:
-    """:func:`exact_plan` plus counts of the work done (rounds, candidate segments tested,
-    free segments, kept nodes), for benchmarks."""
+    """:func:`exact_plan` plus counts of the work done, for benchmarks: ``nodes``, ``kept``
+    (usable convex vertices plus start and goal), ``rounds`` (bounded A* runs) and ``tested``
+    (segments tested for collisions, summed over rounds)."""
     nodes, packed, tol, nb, isvert, kept = _prepare(polygons, start, goal, world)
     n = len(nodes)
     s, g = n - 2, n - 1
-    stats = {"nodes": n, "kept": int(kept.sum()), "rounds": 0, "tested": 0, "free": 0}
+    stats = {"nodes": n, "kept": int(kept.sum()), "rounds": 0, "tested": 0}
     if not (kept[s] and kept[g]):
         return ExactPath((float("inf"), [])), stats
-    ds = np.hypot(*(nodes - nodes[s]).T)
-    dg = np.hypot(*(nodes - nodes[g]).T)
-    D = float(ds[g])
-    lo, hi = nodes[kept].min(axis=0), nodes[kept].max(axis=0)
-    cap = 3.0 * float(np.hypot(*(hi - lo))) + 3.0 * tol  # every pair fits below this bound
+    idx = np.flatnonzero(kept)
+    use_grid = _use_grid(packed)
+    gr = packed.grid if use_grid else Grid(0.0, 0.0, 1.0, 1, 1, np.zeros(2, np.int64),
+                                           np.zeros(0, np.int64))
+    args = (np.ascontiguousarray(nodes[idx, 0]), np.ascontiguousarray(nodes[idx, 1]),
+            isvert[idx], np.ascontiguousarray(nb[idx]), len(idx) - 2, len(idx) - 1,
+            packed.V, packed.off, packed.bbox, float(tol), *gr.args(), use_grid)
+    # Rounds with a growing bound on the length: a bounded A* settles only the nodes of the
+    # ellipse "distance from start + distance to goal < bound", and a path it finds is
+    # optimal. The last round is unbounded.
+    D = float(np.hypot(*(nodes[g] - nodes[s])))
+    lo, hi = nodes[idx].min(axis=0), nodes[idx].max(axis=0)
+    cap = 3.0 * float(np.hypot(*(hi - lo))) + 10.0 * tol  # longer than any useful path
     slack = max(FIRST_SLACK * D, 10.0 * tol)
-    bound = D + slack
     while True:
+        bound = D + slack if D + slack < cap else np.inf
+        L, pred, tests = _astar(*args, float(bound))
         stats["rounds"] += 1
-        complete = bound >= cap
-        eps = 1e-12 * max(bound, 1.0)
-        idx = np.flatnonzero(kept & (ds + dg <= bound + eps)).astype(np.int64)
-        eu, ev, tested = _candidates(idx, nodes, isvert, nb, ds, dg, bound + eps, tol, packed)
-        stats["tested"] += tested
-        stats["free"] = len(eu)
-        w = np.hypot(*(nodes[eu] - nodes[ev]).T)
-        w = np.maximum(w, 1e-300)  # coincident nodes stay joined
-        G = csr_matrix((w, (eu, ev)), shape=(n, n))
-        dist, pred = dijkstra(G, directed=False, indices=s, return_predecessors=True,
-                              limit=np.inf)
-        L = float(dist[g])
-        if np.isfinite(L) and L <= bound + eps:
+        stats["tested"] += int(tests)
+        if np.isfinite(L) or not np.isfinite(bound):
             break
-        if complete:
-            break
-        if np.isfinite(L):
-            bound = min(L, cap)
-        else:
-            slack *= SLACK_GROWTH
-            bound = min(D + slack, cap)
+        slack *= SLACK_GROWTH
     if not np.isfinite(L):
         return ExactPath((float("inf"), [])), stats
-    path = [g]
-    while path[-1] != s:
+    path = [len(idx) - 1]
+    while path[-1] != len(idx) - 2:
         path.append(int(pred[path[-1]]))
-    path = path[::-1]
+    path = [int(idx[i]) for i in path[::-1]]
     pts = nodes[path]
     length = float(np.sum(np.hypot(*np.diff(pts, axis=0).T)))
     return ExactPath((length, path)), stats

@@ -14,9 +14,14 @@ between distinct, usable obstacle vertices (Fig. 6). Fitness (lower is better):
   every feasible path ranks before every infeasible one.
 
 Every generation (Fig. 7) each operator first decides with its *generation* probability
-whether it runs, then works on ``round(individual * population)`` individuals; every
-operator makes children (the parents stay), and the next generation is the best
-``population`` distinct chromosomes among parents and children. Operators:
+whether it runs, then works on ``round(individual * population)`` individuals. Every
+operator makes children (the parents stay). Crossover takes its parents from the population;
+mutation, repair and the inversions, in that order, take their individuals from the pool as
+it stands (parents plus the children made so far in this generation), repair choosing among
+the pool's infeasible members, its own still-infeasible children included (a deviation from
+a literal reading of Fig. 7, where all take individuals from the parents only: see the
+README). The next generation is the best ``population`` distinct chromosomes among parents
+and children (duplicates only fill up when there are too few distinct ones). Operators:
 
 * multi-point (two-point) crossover of two roulette-selected parents (weights ``1/fitness``);
   cut points are drawn independently in each parent, so children have new lengths; a vertex
@@ -583,17 +588,14 @@ def _generation(rng, P, plen, fit, feas, rates, genes, A, B, pi, nodes, obstacle
     for i in range(N, nq):
         qfit[i], qfeas[i] = _fitness(Q[i], qlen[i], A, B, pi)
     # mutation, repair, gene inversion, block inversion on randomly chosen individuals
-    if variant == 2:
-        seq = (1, 3, 4, 2)
-    else:
-        seq = (1, 2, 3, 4)
     cand = np.empty(cap, dtype=np.int64)
-    for op in seq:
+    for op in range(1, 5):
         if not run[op]:
             continue
         want = int(round(rates[2 * op + 1] * N))
-        src_n = N if variant == 0 else nq
-        if op == 2 and variant != 0:
+        pool = variant & 1
+        src_n = nq if pool else N
+        if op == 2 and pool:
             nc = 0
             for i in range(nq):
                 if not qfeas[i]:
@@ -654,7 +656,7 @@ def _generation(rng, P, plen, fit, feas, rates, genes, A, B, pi, nodes, obstacle
             break
         i = order[r]
         dup = False
-        for s in range(m):
+        for s in range(m if variant & 2 == 0 else 0):
             j = scratch[s]
             if qfit[j] == qfit[i] and _same(Q, j, qlen, Q, i, qlen):
                 dup = True
@@ -844,7 +846,13 @@ def _rates(config: GAConfig) -> np.ndarray:
 
 
 _warm = False
-VARIANT = int(__import__('os').environ.get('GWAC_GA_VARIANT', '1'))
+#: Kernel variant, for measuring the deviations from a literal reading of Fig. 7 (bit flags):
+#: bit 0 set (used): mutation, repair and inversion take their individuals from the pool as it
+#: stands (parents and the children made so far this generation; repair among its infeasible
+#: members, its own still-infeasible children included); clear: from the parents P(t) only.
+#: Bit 1 set: the next generation is the best N with duplicates allowed (clear, used: the best
+#: N distinct chromosomes). ``benchmarks/ga.py --variant`` measures the others.
+_variant = 1
 
 
 def _warm_up() -> None:
@@ -889,7 +897,7 @@ def _run(prob: GAProblem, config: GAConfig, seed: int, progress) -> dict[str, An
             rng, chunk, state, hist_min, hist_mean, stall, P, plen, fit, feas, rates,
             prob.genes, prob.A, prob.B, prob.pi, prob.nodes, prob.obstacle, prob.n_vertices,
             prob.V, prob.off, prob.bb, prob.tol, prob.cache_off, prob.cache_len,
-            prob.cache_lvl, prob.buf, prob.used, prob.counts, VARIANT)
+            prob.cache_lvl, prob.buf, prob.used, prob.counts, _variant)
         if progress is not None:
             progress(int(state[0]), float(fit[0]))
     gen = int(state[0])

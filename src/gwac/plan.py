@@ -9,13 +9,21 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .geometry import enlarge_all
 from .search import shortest_path
 from .visibility import VisibilityGraph, build_visibility
 
 if TYPE_CHECKING:  # pragma: no cover
     from .scenario import GAConfig, Scenario
 
-__all__ = ["PlanStatus", "PlanResult", "plan", "plan_exact", "result_from_nodes"]
+__all__ = [
+    "PlanStatus",
+    "PlanResult",
+    "plan",
+    "plan_exact",
+    "plan_exact_scenario",
+    "result_from_nodes",
+]
 
 METHODS = ("ga", "exact")
 
@@ -119,6 +127,37 @@ def plan_exact(graph: VisibilityGraph) -> PlanResult:
     return result_from_nodes(graph, "exact", status, nodes, length, dt)
 
 
+def plan_exact_scenario(scn: Scenario) -> PlanResult:
+    """The exact shortest path of a scenario without building the matrices A and B.
+
+    Same answer as ``plan_exact(build_visibility(scn))`` (same length, nodes in the same
+    paper numbering), found by :func:`gwac.exact.exact_plan` (pruned graph, lazy collision
+    tests). ``compute_time_s`` covers everything after the obstacles' enlargement.
+
+    Examples
+    --------
+    >>> from gwac.scenario import load_scenario
+    >>> r = plan_exact_scenario(load_scenario("fig5"))
+    >>> r.status.value, r.vertices, round(r.length, 4)
+    ('ok', (9, 10), 183.9837)
+    """
+    from .exact import exact_plan
+
+    polygons = enlarge_all(scn)
+    t0 = time.perf_counter()
+    length, nodes = exact_plan(polygons, scn.robot.start, scn.robot.goal, tuple(scn.world))
+    dt = time.perf_counter() - t0
+    coords = np.concatenate([*polygons, np.asarray([scn.robot.start, scn.robot.goal], float)])
+    return PlanResult(
+        method="exact",
+        status=PlanStatus.OK if nodes else PlanStatus.NO_PATH,
+        vertices=tuple(int(v) + 1 for v in nodes),
+        path=coords[nodes] if nodes else np.zeros((0, 2)),
+        length=float(length),
+        compute_time_s=float(dt),
+    )
+
+
 def plan(
     scn: Scenario,
     method: str | None = None,
@@ -140,7 +179,8 @@ def plan(
     ga : GAConfig, optional
         GA settings; default ``scn.planner.ga``.
     graph : VisibilityGraph, optional
-        A prebuilt graph of ``scn`` (saves rebuilding it).
+        A prebuilt graph of ``scn`` (saves rebuilding it). Without one, the exact method
+        builds no matrices (:func:`plan_exact_scenario`); the GA builds the graph.
     progress : callable, optional
         Called by the GA as ``progress(generation, best_fitness)`` after each generation.
 
@@ -153,9 +193,9 @@ def plan(
     method = method or scn.planner.method
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r} (choose from {', '.join(METHODS)})")
-    graph = graph if graph is not None else build_visibility(scn)
     if method == "exact":
-        return plan_exact(graph)
+        return plan_exact(graph) if graph is not None else plan_exact_scenario(scn)
+    graph = graph if graph is not None else build_visibility(scn)
     from .ga import plan_ga
 
     return plan_ga(

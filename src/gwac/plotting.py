@@ -31,11 +31,13 @@ import matplotlib
 matplotlib.use("Agg")
 
 import numpy as np  # noqa: E402
-from matplotlib.animation import FFMpegWriter, FuncAnimation, PillowWriter  # noqa: E402
+from matplotlib import patheffects  # noqa: E402
+from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Circle, Patch  # noqa: E402
 from matplotlib.patches import Polygon as MPolygon  # noqa: E402
+from matplotlib.ticker import FuncFormatter  # noqa: E402
 
 from .errors import GwacError  # noqa: E402
 from .geometry import enlarge_all  # noqa: E402
@@ -67,6 +69,7 @@ START = "#2ca02c"
 GOAL = "#ffbf00"
 
 FIGSIZE = (7.0, 7.0)
+_HALO = [patheffects.withStroke(linewidth=2.2, foreground="white")]
 DPI = 120
 
 
@@ -113,8 +116,9 @@ def _finish(ax, scn, title: str | None) -> None:
 
 
 def _legend(ax, handles: list) -> Any:
-    leg = ax.legend(handles=handles, loc="upper left", fontsize=7.5, framealpha=0.85,
-                    handlelength=1.8, borderpad=0.4, labelspacing=0.3)
+    leg = ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.08),
+                    ncol=3, fontsize=8, framealpha=0.9, handlelength=1.8, borderpad=0.4,
+                    labelspacing=0.35, columnspacing=1.2)
     return leg
 
 
@@ -124,6 +128,7 @@ def _scene_handles(scn, moving: bool = True) -> list:
     if moving and scn.dynamic_obstacles:
         h.append(Patch(facecolor=MOVING, edgecolor=MOVING, label="moving obstacle (start)"))
         h.append(Line2D([], [], color=MOVING_PATH, lw=1.2, label="its trajectory"))
+        h.append(Patch(facecolor="none", edgecolor=MOVING, ls="--", label="where it stops"))
     h.append(Line2D([], [], ls="", marker="o", mfc=START, mec="black", ms=8, label="start"))
     h.append(Line2D([], [], ls="", marker="*", mfc=GOAL, mec="black", ms=12, label="goal"))
     return h
@@ -185,6 +190,10 @@ def plot_scene(scn, ax=None, graph=None, node_numbers: bool = False, *,
                                     "mutation_scale": 10}, zorder=3))
             artists.append(ax.add_patch(MPolygon(tr.polygon(tr.appear), closed=True,
                                                  fc=MOVING, ec=MOVING, lw=0.8, zorder=4)))
+            if len(pts) > 1:  # where it comes to rest after its last leg
+                artists.append(ax.add_patch(MPolygon(tr.shape + pts[-1], closed=True,
+                                                     fc="none", ec=MOVING, lw=0.9, ls="--",
+                                                     zorder=4)))
     sx, sy = scn.robot.start
     gx, gy = scn.robot.goal
     artists += ax.plot([sx], [sy], ls="", marker="o", mfc=START, mec="black", ms=8, zorder=6)
@@ -215,9 +224,10 @@ def _node_labels(scn, ax, graph, polys) -> list:
             d = np.array([x, y]) - centers[k]
             d = d / (np.hypot(*d) or 1.0)
         else:
-            d = np.array([0.7, -0.7])
+            d = np.array([1.6, -1.6])
         out.append(ax.text(x + d[0] * off, y + d[1] * off, str(i + 1), fontsize=6.5,
-                           color="#102a6b", ha="center", va="center", zorder=7))
+                           color="#102a6b", ha="center", va="center", zorder=7,
+                           path_effects=_HALO))
     return out
 
 
@@ -410,6 +420,10 @@ def plot_convergence(history, ax=None, *, first_feasible: int | None = None,
     vals = vals[np.isfinite(vals) & (vals > 0)]
     if len(vals) and vals.max() / vals.min() > 20:
         ax.set_yscale("log")
+        plain = FuncFormatter(lambda y, _: f"{y:g}")
+        ax.yaxis.set_major_formatter(plain)
+        ax.yaxis.set_minor_formatter(FuncFormatter(
+            lambda y, _: f"{y:g}" if f"{y:g}"[0] in "25" else ""))
     if first is not None and first >= 0:
         artists.append(ax.axvline(first, color="0.4", ls="--", lw=1.0,
                                   label=f"first feasible (generation {first})"))
@@ -418,8 +432,9 @@ def plot_convergence(history, ax=None, *, first_feasible: int | None = None,
                            mec="black", mew=1.5, label=f"best found (generation {best})")
     if len(mins):
         final = mins[-1]
-        artists.append(ax.annotate(f"{final:.2f}", (gens[-1], final), xytext=(-4, 8),
-                                   textcoords="offset points", ha="right", fontsize=8))
+        artists.append(ax.annotate(f"{final:.2f}", (gens[-1], final), xytext=(-4, -12),
+                                   textcoords="offset points", ha="right", fontsize=8,
+                                   color="#d62728"))
     ax.set_xlabel("generation")
     ax.set_ylabel("fitness (path length, m; infeasible: penalised)")
     ax.set_title("GA convergence: minimum and mean per generation", fontsize=11)
@@ -446,9 +461,8 @@ def save_figure(draw: Callable[[Any], Any], path: str | Path, *,
     fig = Figure(figsize=figsize or FIGSIZE, dpi=dpi)
     ax = fig.add_subplot(1, 1, 1)
     draw(ax)
-    fig.tight_layout()
     path = Path(path)
-    fig.savefig(path)
+    fig.savefig(path, bbox_inches="tight", pad_inches=0.15)
     return path
 
 
@@ -497,7 +511,8 @@ def _position_at(traj: np.ndarray, t: float) -> np.ndarray:
 
 
 def animate_run(scn, run, path: str | Path, *, frames: int | None = None,
-                fps: float = 12.0, dpi: int = 80) -> Path:
+                fps: float = 12.0, dpi: int = 80,
+                progress: Callable[[int, int], Any] | None = None) -> Path:
     """Animate a run: GIF (Pillow) or MP4 (ffmpeg, when on PATH).
 
     Shows the robot, its sensor circle, the moving obstacles at their ground-truth positions,
@@ -516,6 +531,8 @@ def animate_run(scn, run, path: str | Path, *, frames: int | None = None,
         Frames per second of the file.
     dpi : int
         Resolution (the figure is 7 x 7 inches).
+    progress : callable, optional
+        Called as ``progress(frames_done, frames_total)`` after each frame is written.
 
     Returns
     -------
@@ -590,10 +607,64 @@ def animate_run(scn, run, path: str | Path, *, frames: int | None = None,
             caption.set_text("cruise along the global path")
         return [*bodies, travelled, robot, sensor, clock, caption]
 
-    anim = FuncAnimation(fig, update, frames=frames, blit=False)
+    # Blitting: the static scene is drawn once; each frame restores it and draws only the
+    # moving artists, then hands the pixels to Pillow (GIF) or ffmpeg (MP4).
+    dynamic = [*bodies, travelled, robot, sensor, clock, caption]
+    for a in dynamic:
+        a.set_animated(True)
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    background = canvas.copy_from_bbox(fig.bbox)
+
+    def render(i: int) -> np.ndarray:
+        update(i)
+        canvas.restore_region(background)
+        for a in dynamic:
+            fig.draw_artist(a)
+        return np.asarray(canvas.buffer_rgba())[..., :3].copy()
+
     if suffix == ".gif":
-        writer = PillowWriter(fps=fps)
+        _write_gif(path, render, frames, fps, progress)
     else:  # pragma: no cover - needs ffmpeg
-        writer = FFMpegWriter(fps=fps)
-    anim.save(str(path), writer=writer, dpi=dpi)
+        _write_mp4(path, render, frames, fps, progress)
     return path
+
+
+def _write_gif(path: Path, render, frames: int, fps: float, progress) -> None:
+    from PIL import Image
+
+    # one palette for all frames, from the first, middle and last frames side by side
+    sample = np.hstack([render(0), render(frames // 2), render(frames - 1)])
+    palette = Image.fromarray(sample).quantize(colors=255, dither=Image.Dither.NONE)
+    images = []
+    for i in range(frames):
+        images.append(Image.fromarray(render(i)).quantize(palette=palette,
+                                                          dither=Image.Dither.NONE))
+        if progress is not None:
+            progress(i + 1, frames)
+    hold = [round(1000 / fps)] * frames
+    hold[-1] = 2000  # rest on the final state
+    images[0].save(path, save_all=True, append_images=images[1:], duration=hold, loop=0,
+                   optimize=False, disposal=1)
+
+
+def _write_mp4(path: Path, render, frames: int, fps: float, progress
+               ) -> None:  # pragma: no cover - needs ffmpeg
+    import subprocess
+
+    first = render(0)
+    h, w = first.shape[:2]
+    cmd = ["ffmpeg", "-loglevel", "error", "-y", "-f", "rawvideo", "-pix_fmt", "rgb24",
+           "-s", f"{w}x{h}", "-r", f"{fps:g}", "-i", "-", "-vf",
+           "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-pix_fmt", "yuv420p", str(path)]
+    proc = subprocess.Popen(cmd, stdin=subprocess.PIPE)
+    try:
+        for i in range(frames):
+            proc.stdin.write((first if i == 0 else render(i)).tobytes())
+            if progress is not None:
+                progress(i + 1, frames)
+    finally:
+        proc.stdin.close()
+        code = proc.wait()
+    if code != 0:
+        raise AnimationError(f"{path}: ffmpeg failed (exit status {code})")
