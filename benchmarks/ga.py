@@ -37,13 +37,15 @@ def run_env(env: str, runs: int, config: GAConfig) -> dict:
     from gwac.ga import plan_ga
 
     plan_ga(build_visibility(generate_scene(env, seed=0, n_moving=0)), config, seed=0)  # warm
-    ratios, times, firsts, bests, path_vertices, verts = [], [], [], [], [], []
+    ratios, times, firsts, bests, path_vertices, verts, cpu = [], [], [], [], [], [], []
     infeasible = no_path = 0
     for s in range(runs):
         graph = build_visibility(generate_scene(env, seed=s, n_moving=0))
         verts.append(graph.n_vertices)
         exact = plan_exact(graph)
+        c0 = time.process_time()
         r = plan_ga(graph, config, seed=s)
+        cpu.append(time.process_time() - c0)
         times.append(r.compute_time_s)
         if not exact.ok:
             no_path += 1
@@ -60,7 +62,7 @@ def run_env(env: str, runs: int, config: GAConfig) -> dict:
     return {
         "env": env, "runs": runs, "within": within, "ratios": ratios, "times": times,
         "firsts": firsts, "bests": bests, "infeasible": infeasible, "no_path": no_path,
-        "vertices": statistics.median(verts), "path_vertices": path_vertices,
+        "vertices": statistics.median(verts), "path_vertices": path_vertices, "cpu": cpu,
     }
 
 
@@ -112,7 +114,9 @@ def main(argv=None) -> None:
                   f"{r['no_path']} scenes without any path (excluded)")
     print(f"\n(total wall time {time.perf_counter() - t0:.1f} s; time = compute_time_s, "
           f"p90 env times: "
-          + ", ".join(f"{r['env']} {np.percentile(r['times'], 90):.4f} s" for r in rows) + ")")
+          + ", ".join(f"{r['env']} {np.percentile(r['times'], 90):.4f} s" for r in rows)
+          + "; median process CPU time per plan_ga call (less sensitive to a loaded machine): "
+          + ", ".join(f"{r['env']} {statistics.median(r['cpu']):.4f} s" for r in rows) + ")")
 
 
 if __name__ == "__main__":

@@ -94,10 +94,10 @@ def test_plot_scene_returns_artists_on_given_ax(small):
     artists = plot_scene(small, ax=ax)
     assert artists and all(a.axes is ax for a in artists if hasattr(a, "axes"))
     # black static obstacles, blue enlargement, red moving obstacles, green trajectories
-    faces = [tuple(np.round(p.get_facecolor()[:3], 3)) for p in ax.patches]
-    assert faces.count((0.0, 0.0, 0.0)) == len(small.static_obstacles)
-    assert sum(1 for f in faces if f == tuple(np.round(
-        plotting.matplotlib.colors.to_rgb(plotting.MOVING), 3))) == len(small.dynamic_obstacles)
+    faces = [tuple(np.round(p.get_facecolor(), 3)) for p in ax.patches]
+    assert faces.count((0.0, 0.0, 0.0, 1.0)) == len(small.static_obstacles)
+    red = tuple(np.round(plotting.matplotlib.colors.to_rgba(plotting.MOVING), 3))
+    assert faces.count(red) == len(small.dynamic_obstacles)
     greens = [ln for ln in ax.lines if ln.get_color() == plotting.MOVING_PATH]
     assert len(greens) == len(small.dynamic_obstacles)
     x0, y0, x1, y1 = small.world

@@ -2,8 +2,10 @@ import math
 
 import numpy as np
 import pytest
+import shapely
 
 from gwac.audit import audit
+from gwac.geometry import enlarge_polygon
 from gwac.reference import brute_force_arrival, time_optimal_arrival, time_optimal_traversal
 from gwac.scenario import scenario_from_dict
 
@@ -34,7 +36,7 @@ def test_no_obstacles_is_length_over_speed():
 
 
 @pytest.mark.parametrize("x, y0, u", [(10, -10, 1.0), (6, -4, 0.5), (14, -3, 2.0),
-                                      (10, -30, 1.0), (15, -2.5, 1.0)])
+                                      (10, -30, 1.0), (3, -2, 1.0)])
 def test_single_crossing_obstacle_gives_the_analytic_wait(x, y0, u):
     # a square crossing the path x-axis upwards at x; enlarged half-size r = 1.5 (bbox)
     r = 1.5
@@ -80,25 +82,27 @@ def test_following_a_slower_obstacle():
 
 
 def test_waiting_at_a_path_corner_inside_an_obstacle_is_forbidden():
-    # the obstacle sits on the corner (10, 0) from t = 0 to 30, then leaves; the robot may
-    # not wait at the corner itself (the seam between the two segments' regions)
+    # Path (0, 0) -> (10, 0) -> (10, 10). C appears on the corner at t = 12, stays until
+    # t = 30 and leaves downwards at 10 m/s (clear of the path at t = 30.15). A, parked on
+    # the second segment until t = 20 (clear at 20.7), leaves no room beyond the corner.
+    # The robot must wait at x <= 8.5, not at the corner itself (the seam between the two
+    # segments' forbidden regions): arrival 30.15 + 1.5 + 10.
     path = [[0, 0], [10, 0], [10, 10]]
-    scn = scene([moving((10, 0), [((0, 0), 30), ((1, -1), 50)])], margin=0.5)
-    got = time_optimal_arrival(scn, path)
-    # it is clear of the corner's 1.5 m box when its centre is 1.5 m away along x: t = 31.5;
-    # the robot must be at x = 8.5 then and go on: 1.5 m to the corner, 10 m up
-    assert got >= 31.5 + 1.5 - 1e-6
-    assert got == pytest.approx(31.5 + 11.5, abs=1e-6)
-    # a waiting start inside an obstacle is impossible too
+    thin = [[-0.2, -1], [0.2, -1], [0.2, 1], [-0.2, 1]]
+    scn = scene([moving((10, 0), [((0, 0), 18), ((0, -10), 10)], appear=12.0),
+                 moving((10, 2.7), [((0, 0), 20), ((1, 0), 50)], shape=thin)])
+    assert time_optimal_arrival(scn, path) == pytest.approx(41.65, abs=1e-6)
+    # starting inside an obstacle is impossible (even if it leaves soon)
     at_start = scene([moving((0, 0), [((0, 0), 5), ((0, 1), 9)])])
     assert time_optimal_arrival(at_start, LINE) == math.inf
 
 
 def test_obstacle_that_appears_after_the_robot_passed():
-    scn = scene([moving((10, 0), [], appear=12.0)])
-    assert time_optimal_arrival(scn, LINE) == math.inf        # still there at the goal's...
-    scn = scene([moving((5, 0), [], appear=12.0)])            # behind the robot by then
-    assert time_optimal_arrival(scn, LINE) == pytest.approx(20.0)
+    # parked forever at x = 10 from t = 12: the robot is past x = 11.5 at t = 11.5
+    assert time_optimal_arrival(scene([moving((10, 0), [], appear=12.0)]),
+                                LINE) == pytest.approx(20.0)
+    # from t = 9 it is there when the robot is: blocked for good
+    assert time_optimal_arrival(scene([moving((10, 0), [], appear=9.0)]), LINE) == math.inf
 
 
 def test_traversal_is_safe_by_the_independent_audit_and_arrives_when_said():
@@ -111,6 +115,7 @@ def test_traversal_is_safe_by_the_independent_audit_and_arrives_when_said():
     speeds = np.hypot(*np.diff(traj[:, 1:], axis=0).T) / np.maximum(np.diff(traj[:, 0]), 1e-300)
     assert np.all(speeds <= 1.0 + 1e-6)
     assert audit(scn, traj).ok
+    assert audit(enlarged_model(scn), traj).ok
 
 
 # -------------------------------------------------------------------------------------
@@ -137,7 +142,7 @@ def random_case(seed):
             legs.append(((0.0, 0.0), rng.uniform(0, 3)))          # a stop
         if rng.random() < 0.4:
             legs.append((-vel, rng.uniform(0.5, 4)))              # turns back
-        legs.append((3 * np.array([-vel[1], vel[0]]), 10.0))      # then leaves for good
+        legs.append((2 * np.array([-vel[1], vel[0]]), 10.0))      # then leaves for good
         r = rng.uniform(0.2, 0.7)
         shape = [[-r, -0.6 * r], [r, -0.4 * r], [0.2 * r, r]]
         obs.append(moving(c - vel * t_meet, [(tuple(v), max(float(t), 0.0)) for v, t in legs],
@@ -158,8 +163,19 @@ def test_exact_is_below_and_close_to_the_lattice(seed):
         assert lattice - exact <= 1.0
     trav = time_optimal_traversal(scn, path)
     if math.isfinite(exact):
-        assert audit(scn, trav.trajectory).ok
         assert trav.trajectory[-1, 0] == pytest.approx(exact)
+        assert audit(scn, trav.trajectory).ok
+        # stronger: the motion never enters the enlarged shapes themselves (the reference's
+        # model), checked by the audit with those shapes as raw shapes and no margin
+        assert audit(enlarged_model(scn), trav.trajectory).ok
+
+
+def enlarged_model(scn):
+    dyn = []
+    for o in scn.dynamic_obstacles:
+        hull = shapely.MultiPoint(enlarge_polygon(o.shape, scn.margin, scn.enlarge)).convex_hull
+        dyn.append(o.model_copy(update={"shape": np.asarray(hull.exterior.coords)[:-1].tolist()}))
+    return scn.model_copy(update={"dynamic_obstacles": dyn, "margin": 0.0})
 
 
 def test_the_random_cases_are_not_trivial():

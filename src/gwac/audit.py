@@ -300,7 +300,7 @@ def audit(scn, trajectory) -> AuditReport:
         sarr = np.asarray(static, dtype=object)
         # an upper bound of the smallest clearance, from a sample of rows, then every pair
         # (segment, polygon) within reach of it or of the threshold, measured exactly
-        sample = np.unique(np.linspace(0, n - 1, min(n, 32)).astype(int))
+        sample = np.unique(np.linspace(0, n - 1, min(n, 128)).astype(int))
         ub = float(np.min(shapely.distance(lines[sample][:, None], sarr[None, :])))
         li, pk = tree.query(lines, predicate="dwithin", distance=max(thr, ub) + tol)
         if len(li):
@@ -390,7 +390,19 @@ def audit(scn, trajectory) -> AuditReport:
 
 
 def audit_run(scn, run) -> AuditReport:
-    """:func:`audit` of a run: a ``Run`` object (``.trajectory``) or a run-file dict
-    (``["trajectory"]``)."""
+    """:func:`audit` of a run.
+
+    Parameters
+    ----------
+    scn : Scenario
+        The scenario the run was made in.
+    run : Run or dict
+        A ``gwac.simulate.Run`` (its ``.trajectory``) or a run file's dict (its
+        ``"trajectory"``).
+
+    Returns
+    -------
+    AuditReport
+    """
     traj = run["trajectory"] if isinstance(run, dict) else run.trajectory
     return audit(scn, traj)

@@ -503,6 +503,7 @@ class DynamicContext:
     backoff: float = 1e-3
     hulls: dict = field(default_factory=dict)
     _speeds: np.ndarray | None = None
+    _obs_cache: tuple | None = None
 
     @classmethod
     def from_scenario(cls, scn, graph) -> DynamicContext:
@@ -510,13 +511,18 @@ class DynamicContext:
         dyn = scn.planner.dynamic
         nodes = graph.nodes[: graph.n_vertices][graph.usable[: graph.n_vertices]]
         size = max(graph.world[2] - graph.world[0], graph.world[3] - graph.world[1])
-        return cls(
+        ctx = cls(
             world=graph.world, tol=graph.tol, margin=float(scn.margin), mode=scn.enlarge,
             speed=float(scn.robot.speed), max_speed=float(scn.robot.max_speed),
             speed_step=float(dyn.speed_step), trap_wait=float(dyn.trap_wait),
             period=float(dyn.sensing_period), static_packed=graph.packed,
             static_nodes=np.ascontiguousarray(nodes), backoff=max(1e-6, 1e-5 * size),
         )
+        # warm the hull cache (pure geometry of each shape; used once the shape is sensed)
+        for k, ob in enumerate(scn.dynamic_obstacles):
+            ctx.hull_hp(Sensed(k, 0.0, np.zeros(2), np.zeros(2), np.asarray(ob.shape, float)),
+                        0.0)
+        return ctx
 
     def hull(self, ob: Sensed, slack: float) -> np.ndarray:
         """Convex enlarged shape of a sensed obstacle around its reference point: the convex
@@ -655,8 +661,26 @@ def forbidden_map(ctx: DynamicContext, route: Route, known: list[Sensed], t0: fl
     inside the slack ring and must be allowed to move out of it).
     """
     plain = plain or set()
-    vref = max((o.speed for o in known), default=0.0)
-    hp = [ctx.hull_hp(o, 0.0 if o.index in plain else _slack(ctx, o, vref)) for o in known]
+    key = tuple((o.index, o.t, o.index in plain) for o in known)
+    cached = ctx._obs_cache
+    if cached is None or cached[0] != key:
+        vref = max((o.speed for o in known), default=0.0)
+        hp = [ctx.hull_hp(o, 0.0 if o.index in plain else _slack(ctx, o, vref)) for o in known]
+        if known:
+            HN = np.ascontiguousarray(np.concatenate([n for n, _ in hp]))
+            HC = np.ascontiguousarray(np.concatenate([c for _, c in hp]))
+            HOFF = np.zeros(len(known) + 1, dtype=np.int64)
+            HOFF[1:] = np.cumsum([len(c) for _, c in hp])
+            Q = np.ascontiguousarray([o.q for o in known], dtype=float)
+            V = np.ascontiguousarray([o.v for o in known], dtype=float)
+            TS = np.ascontiguousarray([o.t for o in known], dtype=float)
+            maxv = 4 + int(max(len(c) for _, c in hp)) + 4
+            arrays = (HN, HC, HOFF, Q, V, TS, maxv)
+        else:
+            arrays = None
+        cached = (key, hp, arrays)
+        ctx._obs_cache = cached
+    _, hp, arrays = cached
     A, U, S, L = route.segments()
     nobs = len(known)
     t_hi = t0 + ctx.horizon
@@ -665,14 +689,7 @@ def forbidden_map(ctx: DynamicContext, route: Route, known: list[Sensed], t0: fl
         return ForbiddenMap(route, [o.index for o in known], hp, z,
                             np.zeros(0, np.int64), np.zeros((0, 4)), np.zeros(0, np.int64),
                             np.zeros(0, np.int64), t0, t_hi, 4)
-    HN = np.ascontiguousarray(np.concatenate([n for n, _ in hp]))
-    HC = np.ascontiguousarray(np.concatenate([c for _, c in hp]))
-    HOFF = np.zeros(nobs + 1, dtype=np.int64)
-    HOFF[1:] = np.cumsum([len(c) for _, c in hp])
-    Q = np.ascontiguousarray([o.q for o in known], dtype=float)
-    V = np.ascontiguousarray([o.v for o in known], dtype=float)
-    TS = np.ascontiguousarray([o.t for o in known], dtype=float)
-    maxv = 4 + int(max(len(c) for _, c in hp)) + 4
+    HN, HC, HOFF, Q, V, TS, maxv = arrays
     polys, cnt, bb = _forbidden(A, U, S, L, Q, V, TS, HN, HC, HOFF, float(t0), float(t_hi),
                                 maxv, SEG_EXT)
     nseg = len(L)

@@ -773,12 +773,13 @@ class GAProblem:
         """Start first, goal last, distinct usable vertices in between."""
         chrom = [int(v) for v in chrom]
         mid = chrom[1:-1]
+        genes = set(self.genes.tolist())
         return (
             len(chrom) >= 2
             and chrom[0] == self.start
             and chrom[-1] == self.goal
             and len(set(mid)) == len(mid)
-            and all(v in set(self.genes.tolist()) for v in mid)
+            and all(v in genes for v in mid)
         )
 
     def random_chromosome(self, rng: np.random.Generator) -> list[int]:

@@ -392,7 +392,7 @@ def _place_all(rng, ctx, kinds, common):
             t_robot = s / ctx["cruise"]
             X = np.round(X, 3)
             if kind == "stop":
-                t_arrive = t_robot - rng.uniform(6.0, 14.0)
+                t_arrive = t_robot - rng.uniform(12.0, 22.0)
                 if t_arrive < 2.0:
                     continue
                 appear = 0.0

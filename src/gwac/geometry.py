@@ -403,7 +403,7 @@ def _points_inside_matrix(P, V, off, bb, tol):
 # are exactly those of the brute-force kernels (same ``_enters`` decision, same tolerance).
 
 #: Grid cell side as a multiple of sqrt(area / polygons).
-GRID_FACTOR = 0.75
+GRID_FACTOR = 0.5
 #: Most cells along one axis.
 GRID_MAX_CELLS = 2048
 #: Below this many polygons the brute-force kernels (bbox reject only) are used.
@@ -498,16 +498,19 @@ def _enters_fast(px, py, qx, qy, V, s, e, tol, ts):
     dy = qy - py
     L2 = dx * dx + dy * dy
     if L2 > tol * tol:
-        L = np.sqrt(L2)
-        half = 0.5 * tol
+        half = 0.5 * tol * np.sqrt(L2)  # compare cross products with tol / 2 times |PQ|
         pos = False
         neg = False
         for i in range(s, e):
-            o = (dx * (V[i, 1] - py) - dy * (V[i, 0] - px)) / L
+            o = dx * (V[i, 1] - py) - dy * (V[i, 0] - px)
             if o > half:
                 pos = True
+                if neg:
+                    break
             elif o < -half:
                 neg = True
+                if pos:
+                    break
         if not (pos and neg):
             return False
     return _enters(px, py, qx, qy, V, s, e, tol, ts)

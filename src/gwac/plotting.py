@@ -128,7 +128,7 @@ def _scene_handles(scn, moving: bool = True) -> list:
     if moving and scn.dynamic_obstacles:
         h.append(Patch(facecolor=MOVING, edgecolor=MOVING, label="moving obstacle (start)"))
         h.append(Line2D([], [], color=MOVING_PATH, lw=1.2, label="its trajectory"))
-        h.append(Patch(facecolor="none", edgecolor=MOVING, ls="--", label="where it stops"))
+        h.append(Patch(facecolor="none", edgecolor=MOVING, ls="--", label="its end position"))
     h.append(Line2D([], [], ls="", marker="o", mfc=START, mec="black", ms=8, label="start"))
     h.append(Line2D([], [], ls="", marker="*", mfc=GOAL, mec="black", ms=12, label="goal"))
     return h

@@ -475,13 +475,31 @@ def brute_force_arrival(scn, path, dt: float, ds: float) -> float:
     """Lattice search for the same problem, to cross-check :func:`time_optimal_arrival`.
 
     Time steps of ``dt``, arc-length cells of about ``ds``; per step the robot advances
-    0..m cells with ``m ds <= speed dt``. A lattice point is free when the robot's position is
-    at least ``h = m ds + vmax dt`` from every existing obstacle's enlarged shape (convex hull),
-    ``vmax`` the fastest obstacle speed: every instant of a step is then within ``h`` of the
-    step's end, relative to each obstacle, so every lattice path is a truly safe motion and
-    the lattice arrival is an upper bound of the exact one (and tends to it as the steps
-    shrink). Obstacle positions are taken from :func:`gwac.motion.track_of`; the point tests
-    use shapely. Slow (for tests).
+    0..m cells with ``m ds <= speed dt``. During a step the robot's position relative to an
+    obstacle moves at most ``h = m ds + vmax dt`` along a curve (``vmax`` that obstacle's top
+    speed), so each instant of the step is within ``h / 2`` of the step's start or of its end.
+    A lattice point is therefore free when the robot is at least ``h / 2`` from every existing
+    obstacle's enlarged shape (convex hull) — ``h`` in full in the step the obstacle appears —
+    and every lattice path is a truly safe motion: the lattice arrival is an upper bound of
+    the exact one, and tends to it as the steps shrink. Obstacle positions come from
+    :func:`gwac.motion.track_of`, point tests from shapely. Slow (meant for tests).
+
+    Parameters
+    ----------
+    scn : Scenario
+        As for :func:`time_optimal_arrival`.
+    path : array_like, shape (k, 2)
+        The geometric path.
+    dt : float
+        Time step, s.
+    ds : float
+        Arc-length cell, m (rounded down to divide the path length); ``speed * dt >= ds``.
+
+    Returns
+    -------
+    float
+        The lattice's earliest arrival time (a multiple of ``dt``), ``inf`` if none by the
+        horizon ``T_last + L / speed + 1``.
     """
     P = _clean_path(path)
     V = float(scn.robot.speed)
@@ -500,18 +518,18 @@ def brute_force_arrival(scn, path, dt: float, ds: float) -> float:
     tracks = [track_of(o) for o in scn.dynamic_obstacles]
     shapes = [shapely.Polygon(_convex_ccw(enlarge_polygon(o.shape, scn.margin, scn.enlarge)))
               for o in scn.dynamic_obstacles]
-    vmax = max([0.0] + [float(np.max(np.hypot(*tr.v.T))) for tr in tracks])
-    h = m * ds + vmax * dt
+    h = [m * ds + float(np.max(np.hypot(*tr.v.T))) * dt for tr in tracks]
     t_last = max([0.0] + [tr.end for tr in tracks])
     T_h = t_last + L / V + 1.0
 
     def free(t):
         ok = np.ones(len(pts), dtype=bool)
-        for tr, g in zip(tracks, shapes, strict=True):
+        for tr, g, hk in zip(tracks, shapes, h, strict=True):
             if not tr.exists(t):
                 continue
+            need = hk if tr.appear > t - dt else hk / 2
             rel = shapely.points(pts - tr.position(t))
-            ok &= shapely.distance(rel, g) >= h
+            ok &= shapely.distance(rel, g) >= need
         return ok
 
     reach = np.zeros(len(pts), dtype=bool)

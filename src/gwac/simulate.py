@@ -32,57 +32,14 @@ from .visibility import build_visibility
 
 __all__ = ["Run", "simulate", "summary_lines"]
 
-try:  # the independent audit (gwac.audit); a dense-sampling stand-in until it exists
-    from .audit import audit as _audit
-except ImportError:  # pragma: no cover - depends on the other part being present
-    _audit = None
-
-
-@dataclass
-class _FallbackReport:
-    ok: bool
-    min_clearance: float
-    violations: list[dict]
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"ok": self.ok, "min_clearance": self.min_clearance,
-                "violations": self.violations}
-
-
-def _fallback_audit(scn, trajectory) -> _FallbackReport:  # pragma: no cover - stand-in
-    from shapely.geometry import Point, Polygon
-
-    traj = np.asarray(trajectory, dtype=float)
-    tracks = [track_of(o) for o in scn.dynamic_obstacles]
-    statics = [Polygon(p) for p in scn.static_obstacles]
-    worst = math.inf
-    viol: list[dict] = []
-    if len(traj) < 2:
-        return _FallbackReport(True, worst, viol)
-    ts = np.unique(np.concatenate([np.arange(0.0, traj[-1, 0], 0.02), traj[:, 0]]))
-    xs = np.interp(ts, traj[:, 0], traj[:, 1])
-    ys = np.interp(ts, traj[:, 0], traj[:, 2])
-    for t, x, y in zip(ts, xs, ys, strict=True):
-        p = Point(x, y)
-        for k, poly in enumerate(statics):
-            d = poly.distance(p)
-            worst = min(worst, d)
-            if d < scn.margin - 1e-6:
-                viol.append({"t": float(t), "what": "static", "index": k, "clearance": d})
-        for k, tr in enumerate(tracks):
-            if not tr.exists(t):
-                continue
-            d = Polygon(tr.polygon(t)).distance(p)
-            worst = min(worst, d)
-            if d < scn.margin - 1e-6:
-                viol.append({"t": float(t), "what": "dynamic", "index": k, "clearance": d})
-    return _FallbackReport(not viol, float(worst), viol[:50])
 
 
 def _run_audit(scn, trajectory):
-    if _audit is not None:
-        return _audit(scn, trajectory)
-    return _fallback_audit(scn, trajectory)  # pragma: no cover
+    """The independent continuous-time audit of :mod:`gwac.audit` (imported late: it is the
+    same layer as this module)."""
+    from .audit import audit
+
+    return audit(scn, trajectory)
 
 
 @dataclass
@@ -125,7 +82,7 @@ class Run:
     decision_times_s : list of float
         Wall time of each W/A C decision (for benchmarks; not written to the run file).
     wall_time_s : float
-        Wall time of the whole run (planning excluded).
+        Wall time of the simulation loop (planning and audit excluded).
     """
 
     status: str
@@ -459,6 +416,9 @@ class _Sim:
             self._log(e["t"], {k: v for k, v in e.items() if k != "t"})
         d = self._decide(t, route, None)
         pending_rejoin = None
+        if route.length <= 1e-9:  # already at the goal
+            self._log(t, {"kind": "reached"})
+            return self._result("reached", "", wall0)
         for _ in range(200000):
             if d.kind == "blocked":
                 status, reason = "blocked", d.reason
@@ -511,10 +471,14 @@ class _Sim:
             d = self._decide(t, route, self._standing_since())
         else:  # pragma: no cover - safety net
             status, reason = "timeout", "too many events"
+        return self._result(status, reason, wall0)
+
+    def _result(self, status: str, reason: str, wall0: float) -> Run:
         traj = np.asarray(self.traj, dtype=float)
         seg = np.hypot(*np.diff(traj[:, 1:], axis=0).T) if len(traj) > 1 else np.zeros(0)
         dt = np.diff(traj[:, 0]) if len(traj) > 1 else np.zeros(0)
         total_wait = float(dt[seg < 1e-12].sum()) if len(dt) else 0.0
+        wall = time.perf_counter() - wall0  # the simulation loop, audit excluded
         return Run(
             status=status, reason=reason, seed=self.seed, plan=self.plan, trajectory=traj,
             events=self.events, waiting=[self.wait[k] for k in self.order],
@@ -522,14 +486,16 @@ class _Sim:
             total_wait_s=total_wait,
             arrival_time_s=float(traj[-1, 0]) if status == "reached" else None,
             distance_m=float(seg.sum()), audit=_run_audit(self.scn, traj),
-            decision_times_s=self.dtimes, wall_time_s=time.perf_counter() - wall0,
+            decision_times_s=self.dtimes, wall_time_s=wall,
         )
 
 
 def summary_lines(scn, run: Run) -> list[str]:
     """A Table III-like summary of a run (list of printable lines)."""
     p = run.plan
-    n_vertices = sum(len(o) for o in scn.static_obstacles)
+    # the paper's search space: the enlarged vertices (nodes 1..N; the start is node N+1)
+    n_vertices = (p.vertices[0] - 1 if p.vertices
+                  else sum(len(o) for o in scn.static_obstacles))
     fmt = " ".join
     aud = run.audit
     verdict = "collision-free" if aud.ok else f"{len(aud.violations)} violation(s)"
@@ -539,7 +505,7 @@ def summary_lines(scn, run: Run) -> list[str]:
         f"Number of dynamic obstacles          {len(scn.dynamic_obstacles)}",
         f"Number of static obstacles           {len(scn.static_obstacles)}",
         f"Best chromosome ({p.method})            [{fmt(str(v) for v in p.vertices)}]",
-        f"Path length of the global plan (m)   "
+        "Path length of the global plan (m)   "
         + (f"{p.length:.4f}" if math.isfinite(p.length) else "-"),
         f"Computation time of the planner (s)  {p.compute_time_s:.6f}",
         f"Conflicting obstacles                [{fmt(str(k) for k in run.conflicting)}]",
@@ -548,7 +514,7 @@ def summary_lines(scn, run: Run) -> list[str]:
         f"Global time of waiting (s)           {run.total_wait_s:.6f}",
         f"Status                               {run.status}"
         + (f" ({run.reason})" if run.reason else ""),
-        f"Arrival time (s)                     "
+        "Arrival time (s)                     "
         + (f"{run.arrival_time_s:.3f}" if run.arrival_time_s is not None else "-"),
         f"Distance travelled (m)               {run.distance_m:.3f}",
         f"Audit                                {verdict}, min clearance "

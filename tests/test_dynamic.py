@@ -1,0 +1,206 @@
+"""The W/A C decisions: exact conflict prediction, accelerate-or-wait, waiting place and time."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from gwac.dynamic import (
+    DynamicContext,
+    Route,
+    Sensed,
+    contact_interval,
+    convex_hull,
+    decide,
+    forbidden_map,
+)
+from gwac.scenario import scenario_from_dict
+from gwac.visibility import build_visibility
+
+SQ = np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
+
+
+def _ctx(max_speed=5.0, margin=1.0, statics=()):
+    scn = scenario_from_dict({
+        "version": 1, "world": [0, 0, 100, 100], "margin": margin,
+        "robot": {"start": [5, 50], "goal": [95, 50], "speed": 1.5, "max_speed": max_speed,
+                  "sensor_range": 20.0},
+        "static_obstacles": [list(map(list, p)) for p in statics],
+    })
+    return DynamicContext.from_scenario(scn, build_visibility(scn))
+
+
+def _dense_inside(p0, p1, t0, t1, q0, v, hull, n=20001):
+    """Brute force: sampled times at which the robot is strictly inside the moving hull."""
+    ts = np.linspace(t0, t1, n)
+    lam = (ts - t0) / (t1 - t0)
+    r = np.asarray(p0) + lam[:, None] * (np.asarray(p1) - np.asarray(p0))
+    q = np.asarray(q0) + (ts - t0)[:, None] * np.asarray(v)
+    rel = r - q
+    h = convex_hull(hull)
+    e = np.roll(h, -1, axis=0) - h
+    cross = e[None, :, 0] * (rel[:, None, 1] - h[None, :, 1]) - e[None, :, 1] * (
+        rel[:, None, 0] - h[None, :, 0])
+    return ts[np.all(cross > 1e-9, axis=1)]
+
+
+def test_contact_interval_crossing_analytic():
+    # robot along x at 1 m/s, obstacle (half-size 1) along y at 1 m/s: relative path
+    # (-10 + t, 10 - t) is inside |x|, |y| < 1 for 9 < t < 11
+    ta, tb = contact_interval([-10, 0], [10, 0], 0.0, 20.0, [0, -10], [0, 1], SQ)
+    assert ta == pytest.approx(9.0) and tb == pytest.approx(11.0)
+
+
+def test_contact_interval_head_on_and_miss():
+    # head on, closing speed 2: relative x = -20 + 2t inside (-1, 1) for 9.5 < t < 10.5
+    ta, tb = contact_interval([-10, 0], [10, 0], 0.0, 20.0, [10, 0], [-1, 0], SQ)
+    assert (ta, tb) == (pytest.approx(9.5), pytest.approx(10.5))
+    # the obstacle crosses the line 3 s after the robot has passed: no contact
+    assert contact_interval([-10, 0], [10, 0], 0.0, 20.0, [0, -13], [0, 1], SQ) is None
+    # grazing: the robot slides along the enlarged edge y = 1 -> touching is not entering
+    assert contact_interval([-10, 1], [10, 1], 0.0, 20.0, [0, 0], [0, 0], SQ) is None
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.floats(-8, 8), st.floats(-8, 8), st.floats(-1.5, 1.5), st.floats(-1.5, 1.5))
+def test_contact_interval_matches_dense_sampling(qx, qy, vx, vy):
+    p0, p1, t0, t1 = [-10.0, 0.0], [10.0, 3.0], 0.0, 12.0
+    res = contact_interval(p0, p1, t0, t1, [qx, qy], [vx, vy], SQ)
+    inside = _dense_inside(p0, p1, t0, t1, [qx, qy], [vx, vy], SQ)
+    if res is None:
+        assert len(inside) <= 1
+    else:
+        ta, tb = res
+        step = (t1 - t0) / 20000
+        if tb - ta > 4 * step:
+            assert len(inside) > 0
+            assert inside.min() == pytest.approx(ta, abs=2 * step)
+            assert inside.max() == pytest.approx(tb, abs=2 * step)
+
+
+def _crossing(ctx, t0=0.0, y0=20.0, u=1.0, xc=50.0, x_robot=5.0):
+    """A robot at (x_robot, 50) heading to (95, 50); a square obstacle crossing at x = xc."""
+    route = Route([[x_robot, 50.0], [95.0, 50.0]])
+    ob = Sensed(0, t0, np.array([xc, y0 + u * t0]), np.array([0.0, u]), SQ)
+    return route, ob
+
+
+def test_forbidden_region_first_hit_matches_contact_interval():
+    ctx = _ctx()
+    route, ob = _crossing(ctx)
+    fm = forbidden_map(ctx, route, [ob], 0.0)
+    knots = np.array([[0.0, 0.0], [route.length, route.length / 1.5]])
+    t_hit, s_hit, k = fm.first_hit(knots)
+    hull = fm.hull(0)
+    ta, _ = contact_interval([5, 50], [95, 50], 0.0, route.length / 1.5, ob.q, ob.v, hull)
+    assert k == 0
+    assert t_hit == pytest.approx(ta, abs=1e-9)
+    assert route.point_at(s_hit)[0] == pytest.approx(5 + 1.5 * ta, abs=1e-9)
+
+
+def test_no_conflict_means_cruise():
+    ctx = _ctx()
+    route = Route([[5.0, 50.0], [95.0, 50.0]])
+    # moving away from the path, parallel to it, far above
+    ob = Sensed(0, 0.0, np.array([30.0, 80.0]), np.array([1.0, 0.5]), SQ)
+    d = decide(ctx, 0.0, route, [ob])
+    assert d.kind == "cruise" and d.speed == ctx.speed
+
+
+def test_accelerate_takes_the_lowest_speed_that_gets_through():
+    ctx = _ctx(max_speed=5.0)
+    # the obstacle reaches the path a bit after the robot would at cruise speed
+    route, ob = _crossing(ctx, y0=22.0)
+    d = decide(ctx, 0.0, route, [ob])
+    assert d.kind == "accelerate"
+    assert ctx.speed < d.speed <= ctx.max_speed
+    hull = forbidden_map(ctx, route, [ob], 0.0).hull(0)
+
+    def passes(v):
+        t1 = route.length / v
+        return contact_interval([5, 50], [95, 50], 0.0, t1, ob.q, ob.v, hull) is None
+
+    assert passes(d.speed)
+    assert not passes(d.speed - ctx.speed_step)
+
+
+def test_wait_when_acceleration_cannot_help_with_exact_waiting_time():
+    ctx = _ctx(max_speed=1.5)  # no acceleration possible
+    route, ob = _crossing(ctx)
+    d = decide(ctx, 0.0, route, [ob])
+    assert d.kind == "wait"
+    # analytic: the enlarged half-size is 1 + margin + slack, slack = period * (|v| + |v|)
+    half = 1.0 + 1.0 + ctx.period * 2 * 1.0
+    x_wait = 50.0 - half - ctx.backoff
+    assert d.wait_at[0] == pytest.approx(x_wait, abs=1e-9)
+    t_arr = (x_wait - 5.0) / 1.5
+    t_leave = (50.0 + half - 20.0) / 1.0  # the obstacle's band leaves the path
+    expected = t_leave - ctx.backoff / 1.5 - t_arr
+    wait_ev = [e for e in d.events if e["kind"] == "wait"][0]
+    assert wait_ev["duration"] == pytest.approx(expected, abs=1e-6)
+    assert d.until == pytest.approx(t_leave - ctx.backoff / 1.5, abs=1e-6)
+
+
+def test_accelerated_plan_is_checked_against_all_obstacles():
+    ctx = _ctx(max_speed=5.0)
+    route, ob = _crossing(ctx, y0=22.0)
+    alone = decide(ctx, 0.0, route, [ob])
+    assert alone.kind == "accelerate"
+    # a second obstacle sits where the accelerated robot would be, at the time it would be
+    v = alone.speed
+    x2 = 30.0
+    t2 = (x2 - 5.0) / v
+    blocker = Sensed(1, 0.0, np.array([x2, 50.0 - 1.5 * t2]), np.array([0.0, 1.5]), SQ)
+    both = decide(ctx, 0.0, route, [ob, blocker])
+    assert not (both.kind == "accelerate" and both.speed == v)
+    fm = forbidden_map(ctx, route, [ob, blocker], 0.0)
+    assert fm.first_hit(both.knots)[2] < 0 or fm.first_hit(both.knots)[0] > both.until - 1e-9
+
+
+def test_stopped_obstacle_wait_then_maneuver():
+    ctx = _ctx()
+    route = Route([[30.0, 50.0], [95.0, 50.0]])
+    ob = Sensed(0, 0.0, np.array([50.0, 50.0]), np.array([0.0, 0.0]), SQ, stopped_since=0.0)
+    first = decide(ctx, 0.0, route, [ob])
+    assert first.kind == "wait" and first.until == pytest.approx(
+        first.knots[1, 1] + ctx.trap_wait)
+    # at the waiting place, after the trap wait: maneuver around it
+    s_w = first.knots[1, 0]
+    t = first.until
+    here = route.cut(s_w)
+    second = decide(ctx, t, here, [ob], standing_since=first.knots[1, 1])
+    assert second.kind == "maneuver"
+    assert second.route.rejoin is not None
+    fm = forbidden_map(ctx, second.route, [ob], t)
+    assert fm.first_hit(second.knots)[2] < 0
+
+
+def test_head_on_obstacle_is_not_waited_for():
+    ctx = _ctx()
+    route = Route([[40.0, 50.0], [95.0, 50.0]])
+    ob = Sensed(0, 0.0, np.array([70.0, 50.0]), np.array([-1.0, 0.0]), SQ)
+    d = decide(ctx, 0.0, route, [ob])
+    assert d.kind == "maneuver"
+    fm = forbidden_map(ctx, d.route, [ob], 0.0)
+    t_hit, _, k = fm.first_hit(d.knots)
+    assert k < 0 or t_hit >= d.until - 1e-9
+
+
+def test_maneuver_detour_is_free_of_static_obstacles():
+    # a wall just below the path: the way under the obstacle is closed, the detour goes over
+    wall = [[40.0, 44.0], [60.0, 44.0], [60.0, 49.0], [40.0, 49.0]]
+    ctx = _ctx(statics=[wall])
+    route = Route([[30.0, 50.0], [95.0, 50.0]])
+    ob = Sensed(0, 0.0, np.array([50.0, 51.5]), np.array([0.0, 0.0]), SQ, stopped_since=0.0)
+    first = decide(ctx, 0.0, route, [ob])
+    s_w = first.knots[1, 0]
+    d = decide(ctx, first.until, route.cut(s_w), [ob], standing_since=first.knots[1, 1])
+    assert d.kind == "maneuver"
+    from gwac.geometry import enlarge_polygon, pack_polygons, segments_free
+
+    packed = pack_polygons([enlarge_polygon(wall, 1.0, "bbox")])
+    pts = d.route.points
+    assert segments_free(pts[:-1], pts[1:], packed, 1e-9).all()
+    # the detour goes over the obstacle (enlarged: y up to 53.5) and rejoins the path later
+    assert pts[:, 1].max() > 53.5
+    assert d.route.rejoin[0] > 50.0 + 2.0

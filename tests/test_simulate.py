@@ -1,0 +1,222 @@
+"""The event-driven simulator: runs on hand-made scenes, audited by gwac.audit."""
+
+import json
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from gwac.audit import audit
+from gwac.cli import main
+from gwac.generate import generate_scene
+from gwac.scenario import save_scenario, scenario_from_dict
+from gwac.simulate import simulate, summary_lines
+
+SQ = [[-1, -1], [1, -1], [1, 1], [-1, 1]]
+
+
+def scene(dyn, statics=(), max_speed=5.0, world=(0, 0, 100, 100), start=(5, 50), goal=(95, 50),
+          dynamic=None):
+    data = {
+        "version": 1, "world": list(world), "margin": 1.0,
+        "robot": {"start": list(start), "goal": list(goal), "speed": 1.5,
+                  "max_speed": max_speed, "sensor_range": 20.0},
+        "static_obstacles": [list(map(list, p)) for p in statics],
+        "dynamic_obstacles": dyn,
+        "planner": {"method": "exact"},
+    }
+    if dynamic:
+        data["planner"]["dynamic"] = dynamic
+    return scenario_from_dict(data)
+
+
+def kinds(run):
+    return [e["kind"] for e in run.events]
+
+
+def check_run(scn, run):
+    """What every run must satisfy: audited safe, consistent trajectory and totals."""
+    assert audit(scn, run.trajectory).ok
+    assert run.audit.ok
+    tr = run.trajectory
+    assert np.all(np.diff(tr[:, 0]) > 0)
+    assert np.allclose(tr[0], [0.0, *scn.robot.start])
+    seg = np.hypot(*np.diff(tr[:, 1:], axis=0).T)
+    assert run.distance_m == pytest.approx(seg.sum())
+    speed = seg / np.diff(tr[:, 0])
+    assert speed.max() <= scn.robot.max_speed + 1e-6
+    assert run.total_wait_s == pytest.approx(np.diff(tr[:, 0])[seg < 1e-12].sum())
+    assert run.status in ("reached", "blocked", "timeout")
+    if run.status == "reached":
+        assert np.allclose(tr[-1, 1:], scn.robot.goal)
+        assert run.arrival_time_s == pytest.approx(tr[-1, 0])
+        assert kinds(run)[-1] == "reached"
+    else:
+        assert run.reason
+
+
+def test_crossing_obstacle_exact_waiting_time():
+    scn = scene([{"shape": SQ, "start": [50, 20], "legs": [{"velocity": [0, 1.0],
+                                                              "duration": 100}]}],
+                max_speed=1.5)
+    run = simulate(scn)
+    check_run(scn, run)
+    assert run.status == "reached"
+    assert "wait" in kinds(run)
+    # analytic waiting time (see test_dynamic): the band of half-size 1 + margin + slack
+    half = 2.0 + scn.planner.dynamic.sensing_period * 2.0
+    backoff = 1e-5 * 100
+    x_wait = 50 - half - backoff
+    t_leave = 50 + half - 20
+    expected = (t_leave - backoff / 1.5) - (x_wait - 5) / 1.5
+    assert run.waiting == [pytest.approx(expected, abs=1e-6)]
+    assert run.total_wait_s == pytest.approx(expected, abs=1e-6)
+    # it starts again exactly when the obstacle's enlarged shape has left the path
+    stand = run.trajectory[np.flatnonzero(np.isclose(run.trajectory[:, 1], x_wait))]
+    assert stand[-1, 0] == pytest.approx(t_leave - backoff / 1.5, abs=1e-6)
+
+
+def test_crossing_obstacle_accelerate_then_cruise():
+    scn = scene([{"shape": SQ, "start": [50, 22], "legs": [{"velocity": [0, 1.0],
+                                                              "duration": 100}]}])
+    run = simulate(scn)
+    check_run(scn, run)
+    ks = kinds(run)
+    assert "accelerate" in ks and "cruise" in ks and "wait" not in ks
+    acc = [e for e in run.events if e["kind"] == "accelerate"][0]
+    assert run.speeds == [pytest.approx(acc["speed"])]
+    assert acc["speed"] > scn.robot.speed
+    assert run.arrival_time_s < 90 / 1.5  # faster than cruise all the way
+
+
+def test_trap_fig11_wait_then_detour():
+    # the obstacle reaches the path and stops there for good (paper Fig. 11)
+    scn = scene([{"shape": SQ, "start": [50, 30], "legs": [{"velocity": [0, 1.0],
+                                                              "duration": 20}]}])
+    run = simulate(scn)
+    check_run(scn, run)
+    assert run.status == "reached"
+    ks = kinds(run)
+    assert ks.index("wait") < ks.index("maneuver") < ks.index("rejoin")
+    assert run.waiting == [pytest.approx(scn.planner.dynamic.trap_wait, abs=1e-6)]
+    man = [e for e in run.events if e["kind"] == "maneuver"][0]
+    assert man["obstacle"] == 0 and len(man["path"]) >= 3
+
+
+def test_second_obstacle_threatens_the_waiting_place():
+    dyn = [{"shape": SQ, "start": [50, 20], "legs": [{"velocity": [0, 1.0], "duration": 100}]},
+           # appears while the robot waits, heading straight for its waiting place
+           {"shape": SQ, "start": [47.8, 54], "appear": 28.6,
+            "legs": [{"velocity": [0, -1.0], "duration": 100}]}]
+    scn = scene(dyn, max_speed=1.5)
+    run = simulate(scn)
+    check_run(scn, run)
+    assert run.status == "reached"
+    ks = kinds(run)
+    t_detect = [e["t"] for e in run.events if e["kind"] == "detect" and e["obstacle"] == 1][0]
+    assert t_detect >= 28.6
+    assert "maneuver" in ks[ks.index("wait"):]
+    assert len(run.waiting) == 2
+
+
+def test_obstacle_turning_back_releases_the_robot():
+    dyn = [{"shape": SQ, "start": [50, 20], "legs": [{"velocity": [0, 1.0], "duration": 27},
+                                                     {"velocity": [0, -1.0], "duration": 100}]}]
+    scn = scene(dyn, max_speed=1.5)
+    run = simulate(scn)
+    check_run(scn, run)
+    ks = kinds(run)
+    assert ks.index("wait") < ks.index("cruise")
+    t_cruise = [e["t"] for e in run.events if e["kind"] == "cruise"][0]
+    # learnt at the first sensing at or after the turn (t = 27 s), not later
+    assert 27.0 <= t_cruise <= 27.0 + scn.planner.dynamic.sensing_period + 1e-9
+    # without the turn the robot would have waited ~3.7 s; here it does not stop
+    assert run.total_wait_s < 1.0
+
+
+def test_obstacle_sensed_late():
+    dyn = [{"shape": SQ, "start": [60, 50], "appear": 30.0,
+            "legs": [{"velocity": [0, 1.0], "duration": 100}]}]
+    scn = scene(dyn)
+    run = simulate(scn)
+    check_run(scn, run)
+    det = [e for e in run.events if e["kind"] == "detect"]
+    assert det and det[0]["t"] >= 30.0
+    assert det[0]["t"] == pytest.approx(30.0)  # in range as soon as it appears
+
+
+def test_head_on_obstacle_maneuver():
+    dyn = [{"shape": SQ, "start": [90, 50], "legs": [{"velocity": [-1.0, 0], "duration": 100}]}]
+    scn = scene(dyn)
+    run = simulate(scn)
+    check_run(scn, run)
+    assert run.status == "reached"
+    assert "maneuver" in kinds(run)
+
+
+def test_blocked_in_a_corridor_is_a_status_with_a_reason():
+    walls = [[[20, 0], [80, 0], [80, 18], [20, 18]], [[20, 22], [80, 22], [80, 40], [20, 40]]]
+    dyn = [{"shape": [[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]], "start": [50, 10],
+            "legs": [{"velocity": [0, 0.0], "duration": 1}]}]
+    # the obstacle stands in the corridor (it appears there at t = 10 s)
+    dyn[0]["start"] = [50, 20]
+    dyn[0]["appear"] = 10.0
+    scn = scene(dyn, statics=walls, world=(0, 0, 100, 40), start=(5, 20), goal=(95, 20))
+    run = simulate(scn)
+    check_run(scn, run)
+    assert run.status == "blocked"
+    assert "obstacle 0" in run.reason
+    assert kinds(run)[-1] == "blocked"
+    assert run.events[-1]["reason"] == run.reason
+    # the run file is strict JSON even with an endless safety interval
+    data = json.loads(json.dumps(run.to_dict(), allow_nan=False))
+    assert data["status"] == "blocked" and data["arrival_time_s"] is None
+    pred = [e for e in data["events"] if e["kind"] == "collision_predicted"]
+    assert pred and pred[-1]["interval"][1] is None
+
+
+def test_timeout_status():
+    scn = scene([], dynamic={"timeout_s": 10.0})
+    run = simulate(scn)
+    assert run.status == "timeout" and run.reason
+    assert run.trajectory[-1, 0] == pytest.approx(10.0)
+    assert run.arrival_time_s is None
+
+
+def test_same_seed_same_run():
+    scn = generate_scene("env1", n_obstacles=4, n_moving=4, seed=3)
+    a = simulate(scn, method="exact")
+    b = simulate(scn, method="exact")
+    assert np.array_equal(a.trajectory, b.trajectory)
+    assert a.events == b.events
+
+
+def test_run_file_and_cli(tmp_path, capsys):
+    scn = scene([{"shape": SQ, "start": [50, 20], "legs": [{"velocity": [0, 1.0],
+                                                              "duration": 100}]}],
+                max_speed=1.5)
+    path = tmp_path / "s.yaml"
+    save_scenario(scn, path)
+    out = tmp_path / "run.json"
+    assert main(["simulate", str(path), "--method", "exact", "--out", str(out)]) == 0
+    data = json.loads(out.read_text())
+    for key in ("version", "status", "seed", "plan", "trajectory", "events", "waiting",
+                "speeds", "total_wait_s", "arrival_time_s", "distance_m", "reason", "audit"):
+        assert key in data
+    assert data["status"] == "reached" and data["audit"]["ok"] is True
+    assert all("t" in e and "kind" in e for e in data["events"])
+    printed = capsys.readouterr().out
+    assert "Waiting vector" in printed and "collision-free" in printed
+    run = simulate(scn)
+    assert any("Waiting vector" in line for line in summary_lines(scn, run))
+
+
+@settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(0, 10_000), st.sampled_from(["env1", "env2"]))
+def test_random_scenes_are_safe(seed, like):
+    scn = generate_scene(like, n_obstacles=6, n_moving=5, seed=seed)
+    run = simulate(scn, method="exact")
+    check_run(scn, run)
+    if run.status != "reached":
+        assert run.status == "blocked" and run.reason
