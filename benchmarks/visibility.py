@@ -5,9 +5,10 @@ random convex polygons) of 8 to 2000 obstacles. For each: the median time of the
 build (``build_visibility_from`` on the enlarged polygons), of the fast exact planner
 (:func:`gwac.exact.exact_plan`: from the enlarged polygons to the shortest path), of the
 same planner when the goal is walled in (no path: its worst case, every reachable node
-settled), and of Dijkstra on the full matrix A; and a check that the fast planner's length
-equals Dijkstra's on A wherever A was built. Numba kernels are compiled (or loaded from
-the cache) before timing. Targets: see the README's benchmarks section.
+settled, unless a short search from the goal finds the pocket first) and when a long wall
+across the middle forces a detour, and of Dijkstra on the full matrix A; and a check that
+the fast planner's length equals Dijkstra's on A wherever A was built. Numba kernels are
+compiled (or loaded from the cache) before timing. Targets: see the README's benchmarks section.
 
 Usage::
 
@@ -61,6 +62,18 @@ def _walled(polys, goal, world):
     return list(polys) + [np.asarray(w, float) for w in walls]
 
 
+def _detour(polys, world):
+    """The same scene with a long thin wall across the middle, perpendicular to the
+    start-goal diagonal, open only near one corner: the path must go round its end."""
+    side = world[2] - world[0]
+    a = np.array([world[0], world[3]], float)  # the wall runs from this corner ...
+    b = a + 0.85 * (np.array([world[2], world[1]], float) - a)  # ... 85 % of the way
+    d = (b - a) / np.hypot(*(b - a))
+    nrm = np.array([-d[1], d[0]]) * 0.002 * side
+    wall = np.array([a - nrm, b - nrm, b + nrm, a + nrm])
+    return list(polys) + [wall]
+
+
 def _fmt(t: float | None) -> str:
     if t is None:
         return "-"
@@ -94,6 +107,12 @@ def run(sizes, shapes, ab_max: int, worst: bool) -> list[dict]:
                     max(1, reps // 2))
                 assert not np.isfinite(res_w.length)
                 row["worst"] = t_w
+                det = _detour(polys, world)
+                t_d, res_d = _median_time(
+                    lambda p=det, s=start, g=goal, w=world: exact_plan(p, s, g, w),
+                    max(1, reps // 2))
+                row["detour"] = t_d
+                row["detour_ratio"] = res_d.length / res.length
             if n <= ab_max:
                 t_ab, graph = _median_time(
                     lambda p=polys, s=start, g=goal, w=world: build_visibility_from(p, s, g, w),
@@ -112,7 +131,7 @@ def table(rows: list[dict], worst: bool) -> str:
     head = ["obstacles", "shapes", "vertices N", "A + B build", "Dijkstra on A",
             "exact plan (fast)"]
     if worst:
-        head.append("exact, goal walled in")
+        head += ["exact, goal walled in", "exact, wall across (detour ratio)"]
     head += ["segments tested / tangent-candidate pairs", "fast == Dijkstra on A",
              "path length"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
@@ -120,7 +139,8 @@ def table(rows: list[dict], worst: bool) -> str:
         cells = [str(r["n"]), r["shapes"], str(r["N"]), _fmt(r.get("ab")),
                  _fmt(r.get("dijkstra")), _fmt(r["exact"])]
         if worst:
-            cells.append(_fmt(r.get("worst")))
+            cells += [_fmt(r.get("worst")),
+                      f"{_fmt(r.get('detour'))} ({r.get('detour_ratio', 0):.2f})"]
         same = r.get("same")
         cells += [f"{r['tested']} / {r['pairs']}",
                   "-" if same is None else ("yes" if same else "**NO**"),
@@ -138,7 +158,7 @@ def main(argv=None) -> int:
     ap.add_argument("--ab-max", type=int, default=1000,
                     help="largest scene for the full A + B build (memory ~16 N^2 bytes)")
     ap.add_argument("--no-worst", action="store_true",
-                    help="skip the walled-in-goal (no path) timing")
+                    help="skip the walled-in-goal (no path) and wall-across (detour) timings")
     args = ap.parse_args(argv)
     sizes = args.sizes or (QUICK if args.quick else SIZES)
     rows = run(sizes, args.shapes, args.ab_max, not args.no_worst)

@@ -178,6 +178,16 @@ def test_single_row_and_audit_run():
     assert audit_run(scn, Run()).min_clearance == pytest.approx(3.0)
 
 
+def test_robot_and_obstacle_both_standing_still():
+    # zero-length relative segment: its distance is the exact corner distance (a case where
+    # the bounding-box lower bound equals the distance up to rounding)
+    scn = scene(dynamic=[moving((10.0, 4.911026637584306), [])], margin=0.0,
+                world=(-100, -100, 100, 100))
+    r = audit(scn, [[0, 0, 0], [1, 0, 0]])
+    assert r.ok
+    assert r.min_clearance == pytest.approx(math.hypot(9.0, 3.911026637584306))
+
+
 def test_several_episodes_are_reported_separately_in_time_order():
     scn = scene(static=[BOX, [[70, 40], [80, 40], [80, 60], [70, 60]]])
     r = audit(scn, [[0, 10, 50], [90, 100, 50]])

@@ -121,20 +121,20 @@ def _first_entry(a: np.ndarray, b: np.ndarray, ring: np.ndarray, geom, thr: floa
     the segment's nearest point if rounding makes every capsule test miss.
     """
     d = b - a
+    dd = float(d @ d)
     if thr <= 0.0:
         # no clearance required: the first point of the segment inside the shrunk shape
-        line = shapely.LineString([a, b]) if np.any(d != 0) else shapely.Point(a)
+        line = shapely.LineString([a, b]) if dd > 0.0 else shapely.Point(a)
         inner = geom.buffer(thr) if thr < 0 else geom
         hit = shapely.intersection(line, inner)
-        length = float(np.hypot(*d))
-        if hit.is_empty or length == 0.0:
+        length = math.sqrt(dd)
+        if hit.is_empty or dd == 0.0:
             return 0.0
         pts = shapely.get_coordinates(hit)
         return float(np.min(np.hypot(*(pts - a).T)) / length)
     if shapely.distance(shapely.Point(a), geom) < thr:
         return 0.0
     best = math.inf
-    dd = float(d @ d)
     if dd > 0.0:
         # discs around the vertices
         w = a - ring[:-1]
@@ -201,6 +201,19 @@ def _episodes(pos: np.ndarray, bad: np.ndarray, rows: np.ndarray | None = None,
     starts = np.concatenate([[idx[0]], idx[cuts + 1]])
     ends = np.concatenate([idx[cuts], [idx[-1]]])
     return list(zip(starts.tolist(), ends.tolist(), strict=True))
+
+
+def _segments(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Shapely segments a[i]-b[i]; one whose squared length is 0 in floating point is a
+    Point (GEOS divides by that squared length, with a warning)."""
+    out = np.empty(len(a), dtype=object)
+    d = b - a
+    same = np.einsum("ij,ij->i", d, d) == 0.0
+    if np.any(~same):
+        out[~same] = shapely.linestrings(np.stack([a[~same], b[~same]], axis=1))
+    if np.any(same):
+        out[same] = shapely.points(a[same])
+    return out
 
 
 def _bbox_gap(a, b, lo, hi):
@@ -295,7 +308,7 @@ def audit(scn, trajectory) -> AuditReport:
     min_clearance = math.inf
     static = [shapely.Polygon(np.asarray(p, dtype=float)) for p in scn.static_obstacles]
     if static and n:
-        lines = shapely.linestrings(np.stack([A, B], axis=1))
+        lines = _segments(A, B)
         tree = shapely.STRtree(static)
         sarr = np.asarray(static, dtype=object)
         # an upper bound of the smallest clearance, from a sample of rows, then every pair
@@ -323,7 +336,7 @@ def audit(scn, trajectory) -> AuditReport:
 
     # -- moving obstacles: relative segments per (row interval x leg) piece --------------
     ok_time = dt >= 0
-    pieces = []   # per obstacle: (rel_a, rel_b, lo, hi, row)
+    pieces = []   # per obstacle: (rel_a, rel_b, lo, hi, row, shape)
     for obs in scn.dynamic_obstacles:
         tr = track_of(obs)
         ends = np.append(tr.t0[1:], np.inf)
@@ -358,10 +371,9 @@ def audit(scn, trajectory) -> AuditReport:
         lb = _bbox_gap(ra, rb, bmin, bmax)
         if len(lb):
             few = np.argpartition(lb, min(7, len(lb) - 1))[:8]
-            ub = shapely.distance(shapely.linestrings(np.stack([ra[few], rb[few]], axis=1)),
-                                  shapes[owner[few]])
-            cand = np.flatnonzero(lb <= max(thr, float(np.min(ub)), min_clearance))
-            lines = shapely.linestrings(np.stack([ra[cand], rb[cand]], axis=1))
+            ub = shapely.distance(_segments(ra[few], rb[few]), shapes[owner[few]])
+            cand = np.flatnonzero(lb <= max(thr, float(np.min(ub))) + tol)   # + rounding
+            lines = _segments(ra[cand], rb[cand])
             geoms = shapes[owner[cand]]
             dist = shapely.distance(lines, geoms)
             if len(dist):

@@ -116,10 +116,12 @@ def cmd_validate(args) -> int:
     n_vert = sum(len(p) for p in polys)
     name = f" {scn.name!r}" if scn.name else ""
     x0, y0, x1, y1 = scn.world
+    n_static, n_moving = len(scn.static_obstacles), len(scn.dynamic_obstacles)
     print(
         f"OK: {args.file}: scenario{name}, world {x1 - x0:g} x {y1 - y0:g} m, "
-        f"{len(scn.static_obstacles)} static obstacles ({n_vert} enlarged vertices, "
-        f"{scn.enlarge} margin {scn.margin:g}), {len(scn.dynamic_obstacles)} moving obstacles"
+        f"{n_static} static obstacle{'' if n_static == 1 else 's'} ({n_vert} enlarged "
+        f"vertices, {scn.enlarge} margin {scn.margin:g}), {n_moving} moving "
+        f"obstacle{'' if n_moving == 1 else 's'}"
     )
     return EXIT_OK
 

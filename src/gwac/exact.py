@@ -10,13 +10,13 @@ path in the same node numbering), found with much less work by exact reductions:
 2. **Tangent segments only.** At a bend vertex both neighbouring polygon vertices lie on one
    side of each of the two path segments, so a segment is used only when it is tangent at
    both ends (neighbours on one side of its line, within the tolerance, or along an edge).
-3. **A* with lazy collision tests.** A* with the Euclidean distance to the goal (a
-   consistent heuristic, so the answer is Dijkstra's) generates a settled node's segments on
-   the fly and tests one for collisions only when it would improve the other end's tentative
-   distance and could still beat the goal's. Rounds with a growing bound on the length
-   (the last one unbounded) keep A* inside the ellipse of nodes whose distances from start
-   and to goal sum below the bound; a path found below its round's bound is optimal. Most
-   of the N^2 / 2 segments are never looked at, and few of those looked at are tested.
+3. **Lazy A*.** A* with the Euclidean distance to the goal (a consistent heuristic, so
+   the answer is Dijkstra's) generates a settled node's tangent segments on the fly, as
+   untested tentative parents; a segment is tested for collisions only when its far end
+   comes out of the queue, and a node whose segment is blocked takes its best settled
+   parent not known to be blocked. Nodes whose distance plus heuristic exceeds the optimum
+   are never settled, and about one segment per settled node is tested (plus the blocked
+   ones), instead of all N^2 / 2.
 
 Collision tests use the grid kernels of :mod:`gwac.geometry` (walking the cells from one
 end, stopping at the first obstacle entered) with the tolerance conventions of
@@ -42,10 +42,9 @@ from .visibility import node_usable
 
 __all__ = ["ExactPath", "exact_plan", "exact_plan_stats"]
 
-#: Bound of the first round above the start-goal distance, as a fraction of it.
-FIRST_SLACK = 0.01
-#: Growth of that slack after a round that found no path within its bound.
-SLACK_GROWTH = 4.0
+#: Above this many kept nodes, short searches from the goal and from the start (settling at
+#: most this many nodes) first look for a small closed pocket around either.
+ENCLOSED_CHECK = 64
 
 
 class ExactPath(tuple):
@@ -75,108 +74,190 @@ def _tangent(ux, uy, dx, dy, L, nb, i, tol):
     return not ((ca > t and cb < -t) or (ca < -t and cb > t))
 
 
+@njit(cache=True, inline="always")
+def _sift_up(heap, pos, key, i):
+    x = heap[i]
+    k = key[x]
+    while i > 0:
+        p = (i - 1) // 2
+        y = heap[p]
+        if key[y] <= k:
+            break
+        heap[i] = y
+        pos[y] = i
+        i = p
+    heap[i] = x
+    pos[x] = i
+
+
+@njit(cache=True, inline="always")
+def _pop(heap, pos, key, size):
+    """Remove and return the heap's minimum (``size`` is the size before the pop)."""
+    top = heap[0]
+    pos[top] = -1
+    size -= 1
+    if size > 0:
+        x = heap[size]
+        k = key[x]
+        i = 0
+        while True:
+            c = 2 * i + 1
+            if c >= size:
+                break
+            if c + 1 < size and key[heap[c + 1]] < key[heap[c]]:
+                c += 1
+            if key[heap[c]] >= k:
+                break
+            heap[i] = heap[c]
+            pos[heap[i]] = i
+            i = c
+        heap[i] = x
+        pos[x] = i
+    return top
+
+
+@njit(cache=True)
+def _seg_hits(ux, uy, vx, vy, V, off, bb, tol, gx0, gy0, gh, gnx, gny, gstart, gitems,
+              use_grid, stamp, sid, ts):
+    """True when segment uv enters some polygon (grid walk from u, or brute force)."""
+    if use_grid:
+        return _walk_count(ux, uy, vx, vy, V, off, bb, tol, gx0, gy0, gh, gnx, gny, gstart,
+                           gitems, stamp, sid, ts, True) > 0
+    for k in range(off.shape[0] - 1):
+        if _bbox_overlap(ux, uy, vx, vy, bb, k, tol):
+            if _enters_fast(ux, uy, vx, vy, V, off[k], off[k + 1], tol, ts):
+                return True
+    return False
+
+
 @njit(cache=True)
 def _astar(X, Y, ISV, NB, s, g, V, off, bb, tol, gx0, gy0, gh, gnx, gny, gstart, gitems,
-           use_grid, bound):
-    """A* from s to g over the tangent segments between the m nodes (X, Y).
+           use_grid, max_settle):
+    """Lazy A* from s to g over the tangent segments between the m nodes (X, Y).
 
-    The neighbours of a settled node are generated on the fly: every unsettled node, kept
-    when the segment is tangent at both ends, would improve its tentative distance and
-    could still beat the goal's and ``bound``; only then is the segment tested for
-    collisions (once: a pair is looked at only from the first of its two nodes to be
-    settled). The Euclidean heuristic is consistent, so the first time g is settled its
-    distance is optimal; paths not shorter than ``bound`` are not looked for (the goal's
-    distance is then inf). Returns (dist to g, pred, tests).
+    When a node is settled, every unsettled node whose segment to it is tangent at both
+    ends gets it as tentative parent if that shortens its tentative distance - untested.
+    A segment is tested for collisions only when its far end is popped from the queue; if
+    it is blocked, the node's other settled parents (only those settled since it last
+    looked, cheaper than its best verified one) are tested cheapest first, the first free
+    one is verified, and the node goes back into the queue. Each pair is thus tested at
+    most once. With the consistent Euclidean heuristic the first time g is settled its
+    distance is optimal. The search gives up after ``max_settle`` settled
+    nodes. Returns (dist to g, pred, tests, exhausted): ``exhausted`` is True when the
+    queue ran empty, i.e. every node reachable from s was settled and g is not among them.
     """
     m = X.shape[0]
     h = np.empty(m)
     for i in range(m):
         h[i] = np.hypot(X[i] - X[g], Y[i] - Y[g])
-    dist = np.full(m, np.inf)
-    pred = np.full(m, -1, dtype=np.int64)
+    tent = np.full(m, np.inf)
+    key = np.full(m, np.inf)
+    par = np.full(m, -1, dtype=np.int64)
     done = np.zeros(m, dtype=np.bool_)
+    settled = np.empty(m, dtype=np.int64)
+    nset = 0
+    heap = np.empty(m, dtype=np.int64)
+    pos = np.full(m, -1, dtype=np.int64)
+    vbest = np.full(m, np.inf)  # cost through the best parent known to be free
+    vpar = np.full(m, -1, dtype=np.int64)
+    verified = np.zeros(m, dtype=np.bool_)  # par[x] is vpar[x]
+    scan_upto = np.zeros(m, dtype=np.int64)  # settled[:scan_upto[x]] all looked at for x
     K = off.shape[0] - 1
     stamp = np.full(max(K, 1), -1, dtype=np.int64)
     ts = np.empty(2 * _maxv(off) + 2)
-    cap = 1024
-    hk = np.empty(cap)
-    hv = np.empty(cap, dtype=np.int64)
-    size = 1
-    hk[0] = h[s]
-    hv[0] = s
-    dist[s] = 0.0
     tests = 0
+    tent[s] = 0.0
+    key[s] = h[s]
+    heap[0] = s
+    pos[s] = 0
+    size = 1
     while size > 0:
-        v = hv[0]
+        x = _pop(heap, pos, key, size)
         size -= 1
-        if size > 0:  # move the last entry to the root and sift it down
-            lk, lv = hk[size], hv[size]
-            i = 0
-            while True:
-                c = 2 * i + 1
-                if c >= size:
-                    break
-                if c + 1 < size and hk[c + 1] < hk[c]:
-                    c += 1
-                if hk[c] >= lk:
-                    break
-                hk[i], hv[i] = hk[c], hv[c]
-                i = c
-            hk[i], hv[i] = lk, lv
-        if done[v]:
-            continue
-        done[v] = True
-        if v == g:
-            break
-        dv = dist[v]
-        vx, vy = X[v], Y[v]
-        for x in range(m):
-            if done[x]:
+        v = par[x]
+        if v >= 0 and not verified[x]:
+            tests += 1
+            hit = _seg_hits(X[v], Y[v], X[x], Y[x], V, off, bb, tol, gx0, gy0, gh, gnx, gny,
+                            gstart, gitems, use_grid, stamp, tests, ts)
+            if hit:
+                # the best settled parent with a free segment: only the nodes settled since
+                # x's last scan can beat its verified parent (if any); test them cheapest first
+                lo = scan_upto[x]
+                cost = np.empty(nset - lo)
+                cand = np.empty(nset - lo, dtype=np.int64)
+                nc = 0
+                xx, xy = X[x], Y[x]
+                for a in range(lo, nset):
+                    u = settled[a]
+                    if u == v:
+                        continue
+                    dx = xx - X[u]
+                    dy = xy - Y[u]
+                    L = np.sqrt(dx * dx + dy * dy)
+                    c = tent[u] + max(L, 1e-300)
+                    if c >= vbest[x]:
+                        continue
+                    if L > tol:
+                        if ISV[u] and not _tangent(X[u], Y[u], dx, dy, L, NB, u, tol):
+                            continue
+                        if ISV[x] and not _tangent(xx, xy, -dx, -dy, L, NB, x, tol):
+                            continue
+                    cost[nc] = c
+                    cand[nc] = u
+                    nc += 1
+                scan_upto[x] = nset
+                order = np.argsort(cost[:nc])
+                for a in range(nc):
+                    u = cand[order[a]]
+                    tests += 1
+                    if not _seg_hits(X[u], Y[u], xx, xy, V, off, bb, tol, gx0, gy0, gh, gnx,
+                                     gny, gstart, gitems, use_grid, stamp, tests, ts):
+                        vbest[x] = cost[order[a]]
+                        vpar[x] = u
+                        break
+                tent[x] = vbest[x]
+                par[x] = vpar[x]
+                key[x] = vbest[x] + h[x]
+                verified[x] = True
+                if vpar[x] >= 0:
+                    heap[size] = x
+                    size += 1
+                    _sift_up(heap, pos, key, size - 1)
                 continue
-            dx = X[x] - vx
-            dy = Y[x] - vy
+        done[x] = True
+        settled[nset] = x
+        nset += 1
+        if x == g or nset >= max_settle:
+            break
+        dv = tent[x]
+        vx, vy = X[x], Y[x]
+        for y in range(m):
+            if done[y]:
+                continue
+            dx = X[y] - vx
+            dy = Y[y] - vy
             L = np.sqrt(dx * dx + dy * dy)
-            nd = dv + max(L, 1e-300)
-            if nd >= dist[x] or nd + h[x] >= min(dist[g], bound):
+            c = dv + max(L, 1e-300)
+            if c >= tent[y]:
                 continue
             if L > tol:
-                if ISV[v] and not _tangent(vx, vy, dx, dy, L, NB, v, tol):
+                if ISV[x] and not _tangent(vx, vy, dx, dy, L, NB, x, tol):
                     continue
-                if ISV[x] and not _tangent(X[x], Y[x], -dx, -dy, L, NB, x, tol):
+                if ISV[y] and not _tangent(X[y], Y[y], -dx, -dy, L, NB, y, tol):
                     continue
-            tests += 1
-            if use_grid:
-                blocked = _walk_count(vx, vy, X[x], Y[x], V, off, bb, tol, gx0, gy0, gh, gnx,
-                                      gny, gstart, gitems, stamp, tests, ts, True) > 0
+            tent[y] = c
+            par[y] = x
+            verified[y] = False
+            key[y] = c + h[y]
+            if pos[y] < 0:
+                heap[size] = y
+                size += 1
+                _sift_up(heap, pos, key, size - 1)
             else:
-                blocked = False
-                for k in range(K):
-                    if _bbox_overlap(vx, vy, X[x], Y[x], bb, k, tol):
-                        if _enters_fast(vx, vy, X[x], Y[x], V, off[k], off[k + 1], tol, ts):
-                            blocked = True
-                            break
-            if blocked:
-                continue
-            dist[x] = nd
-            pred[x] = v
-            if size == cap:
-                cap *= 2
-                hk2 = np.empty(cap)
-                hv2 = np.empty(cap, dtype=np.int64)
-                hk2[:size] = hk[:size]
-                hv2[:size] = hv[:size]
-                hk, hv = hk2, hv2
-            f = nd + h[x]
-            i = size  # push and sift up
-            size += 1
-            while i > 0:
-                p = (i - 1) // 2
-                if hk[p] <= f:
-                    break
-                hk[i], hv[i] = hk[p], hv[p]
-                i = p
-            hk[i], hv[i] = f, x
-    return dist[g], pred, tests
+                _sift_up(heap, pos, key, pos[y])
+    if not done[g]:
+        return np.inf, par, tests, size == 0 and not (nset >= max_settle)
+    return tent[g], par, tests, False
 
 
 @njit(cache=True)
@@ -226,12 +307,12 @@ def _prepare(polygons, start, goal, world):
 
 def exact_plan_stats(polygons, start, goal, world) -> tuple[ExactPath, dict]:
     """:func:`exact_plan` plus counts of the work done, for benchmarks: ``nodes``, ``kept``
-    (usable convex vertices plus start and goal), ``rounds`` (bounded A* runs) and ``tested``
-    (segments tested for collisions, summed over rounds)."""
+    (usable convex vertices plus start and goal) and ``tested`` (segments tested for
+    collisions)."""
     nodes, packed, tol, nb, isvert, kept = _prepare(polygons, start, goal, world)
     n = len(nodes)
     s, g = n - 2, n - 1
-    stats = {"nodes": n, "kept": int(kept.sum()), "rounds": 0, "tested": 0}
+    stats = {"nodes": n, "kept": int(kept.sum()), "tested": 0}
     if not (kept[s] and kept[g]):
         return ExactPath((float("inf"), [])), stats
     idx = np.flatnonzero(kept)
@@ -241,21 +322,18 @@ def exact_plan_stats(polygons, start, goal, world) -> tuple[ExactPath, dict]:
     args = (np.ascontiguousarray(nodes[idx, 0]), np.ascontiguousarray(nodes[idx, 1]),
             isvert[idx], np.ascontiguousarray(nb[idx]), len(idx) - 2, len(idx) - 1,
             packed.V, packed.off, packed.bbox, float(tol), *gr.args(), use_grid)
-    # Rounds with a growing bound on the length: a bounded A* settles only the nodes of the
-    # ellipse "distance from start + distance to goal < bound", and a path it finds is
-    # optimal. The last round is unbounded.
-    D = float(np.hypot(*(nodes[g] - nodes[s])))
-    lo, hi = nodes[idx].min(axis=0), nodes[idx].max(axis=0)
-    cap = 3.0 * float(np.hypot(*(hi - lo))) + 10.0 * tol  # longer than any useful path
-    slack = max(FIRST_SLACK * D, 10.0 * tol)
-    while True:
-        bound = D + slack if D + slack < cap else np.inf
-        L, pred, tests = _astar(*args, float(bound))
-        stats["rounds"] += 1
-        stats["tested"] += int(tests)
-        if np.isfinite(L) or not np.isfinite(bound):
-            break
-        slack *= SLACK_GROWTH
+    m = len(idx)
+    if m > ENCLOSED_CHECK:
+        # a goal (or start) walled into a small pocket: found by a short search from it,
+        # instead of settling every node reachable from the other end
+        rev = args[:4] + (m - 1, m - 2) + args[6:]
+        for a in (rev, args):
+            _, _, tests, exhausted = _astar(*a, ENCLOSED_CHECK)
+            stats["tested"] += int(tests)
+            if exhausted:
+                return ExactPath((float("inf"), [])), stats
+    L, pred, tests, _ = _astar(*args, m + 1)
+    stats["tested"] += int(tests)
     if not np.isfinite(L):
         return ExactPath((float("inf"), [])), stats
     path = [len(idx) - 1]

@@ -374,8 +374,8 @@ def _place_all(rng, ctx, kinds, common):
         shape = np.asarray(_irregular_convex(rng, (0.0, 0.0), size, k, min_angle_deg=35.0))
         made = None
         for attempt in range(300):
-            strict = attempt < 240
-            f = rng.uniform(lo, hi) if strict else rng.uniform(0.06, 0.94)
+            strict = attempt < 270  # then allow sweeping through static obstacles
+            f = rng.uniform(lo, hi) if attempt < 180 else rng.uniform(0.06, 0.94)
             s = f * total
             j = min(int(np.searchsorted(cum, s, side="right") - 1), len(seg) - 1)
             X = path[j] + seg[j] / seg_len[j] * (s - cum[j])
@@ -459,6 +459,7 @@ def _place_all(rng, ctx, kinds, common):
                         min(Point(q).distance(body1) for q in path) < 2 * margin:
                     continue
             made = {
+                "_s": s,
                 "shape": np.round(shape, 3).tolist(),
                 "start": start.tolist(),
                 "appear": round(float(appear), 3),
@@ -469,4 +470,5 @@ def _place_all(rng, ctx, kinds, common):
             break
         if made is not None:
             out.append(made)
+    out.sort(key=lambda o: o.pop("_s"))  # in the order the robot meets them
     return out, loose

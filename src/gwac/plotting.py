@@ -172,7 +172,7 @@ def plot_scene(scn, ax=None, graph=None, node_numbers: bool = False, *,
         artists.append(ax.add_patch(MPolygon(np.asarray(raw), closed=True, fc=STATIC,
                                              ec=STATIC, lw=0.8, zorder=2)))
     if moving:
-        for obs in scn.dynamic_obstacles:
+        for k, obs in enumerate(scn.dynamic_obstacles):
             tr = track_of(obs)
             pts = tr.p0
             (line,) = ax.plot(pts[:, 0], pts[:, 1], color=MOVING_PATH, lw=1.2, zorder=3)
@@ -181,8 +181,8 @@ def plot_scene(scn, ax=None, graph=None, node_numbers: bool = False, *,
                 # an arrow head on the last moving leg shows the direction
                 moving_legs = np.flatnonzero(np.hypot(*tr.v.T) > 0)
                 if len(moving_legs):
-                    k = int(moving_legs[-1])
-                    a, b = pts[k], pts[k + 1]
+                    j = int(moving_legs[-1])
+                    a, b = pts[j], pts[j + 1]
                     mid = a + 0.6 * (b - a)
                     artists.append(ax.annotate(
                         "", xy=mid + 1e-3 * (b - a), xytext=mid,
@@ -190,6 +190,7 @@ def plot_scene(scn, ax=None, graph=None, node_numbers: bool = False, *,
                                     "mutation_scale": 10}, zorder=3))
             artists.append(ax.add_patch(MPolygon(tr.polygon(tr.appear), closed=True,
                                                  fc=MOVING, ec=MOVING, lw=0.8, zorder=4)))
+            artists.append(_obstacle_label(ax, scn, k, tr.polygon(tr.appear)))
             if len(pts) > 1:  # where it comes to rest after its last leg
                 artists.append(ax.add_patch(MPolygon(tr.shape + pts[-1], closed=True,
                                                      fc="none", ec=MOVING, lw=0.9, ls="--",
@@ -204,6 +205,15 @@ def plot_scene(scn, ax=None, graph=None, node_numbers: bool = False, *,
     if legend:
         artists.append(_legend(ax, _scene_handles(scn, moving)))
     return artists
+
+
+def _obstacle_label(ax, scn, k: int, poly: np.ndarray):
+    """``#k`` (the index used by run events) beside moving obstacle ``k``'s polygon."""
+    x0, y0, x1, y1 = scn.world
+    off = 0.012 * max(x1 - x0, y1 - y0)
+    x, y = poly[:, 0].max() + off, poly[:, 1].max()
+    return ax.text(x, y, f"#{k}", fontsize=7, color="#8b0000", ha="left", va="center",
+                   zorder=8, path_effects=_HALO)
 
 
 def _node_labels(scn, ax, graph, polys) -> list:
@@ -415,7 +425,8 @@ def plot_convergence(history, ax=None, *, first_feasible: int | None = None,
         artists += ax.plot(np.arange(len(means)), means, color="#1f77b4", lw=1.5,
                            label="mean of the generation")
     if len(mins):
-        artists += ax.plot(gens, mins, color="#d62728", lw=2.0, label="minimum of the generation")
+        artists += ax.plot(gens, mins, color="#d62728", lw=2.0,
+                           label=f"minimum of the generation (last {mins[-1]:.2f})")
     vals = np.concatenate([mins, means])
     vals = vals[np.isfinite(vals) & (vals > 0)]
     if len(vals) and vals.max() / vals.min() > 20:
@@ -430,11 +441,6 @@ def plot_convergence(history, ax=None, *, first_feasible: int | None = None,
     if best is not None and 0 <= best < len(mins):
         artists += ax.plot([best], [mins[best]], ls="", marker="o", ms=7, mfc="none",
                            mec="black", mew=1.5, label=f"best found (generation {best})")
-    if len(mins):
-        final = mins[-1]
-        artists.append(ax.annotate(f"{final:.2f}", (gens[-1], final), xytext=(-4, -12),
-                                   textcoords="offset points", ha="right", fontsize=8,
-                                   color="#d62728"))
     ax.set_xlabel("generation")
     ax.set_ylabel("fitness (path length, m; infeasible: penalised)")
     ax.set_title("GA convergence: minimum and mean per generation", fontsize=11)
@@ -573,6 +579,7 @@ def animate_run(scn, run, path: str | Path, *, frames: int | None = None,
     tracks = [track_of(o) for o in scn.dynamic_obstacles]
     bodies = [ax.add_patch(MPolygon(tr.polygon(tr.appear), closed=True, fc=MOVING, ec=MOVING,
                                     zorder=6, visible=False)) for tr in tracks]
+    tags = [_obstacle_label(ax, scn, k, tr.polygon(tr.appear)) for k, tr in enumerate(tracks)]
     (travelled,) = ax.plot([], [], color=EXECUTED, lw=2.0, zorder=7)
     (robot,) = ax.plot([], [], ls="", marker="o", ms=7, mfc="#1f77b4", mec="black", zorder=9)
     sensor = ax.add_patch(Circle(tuple(scn.robot.start), scn.robot.sensor_range, fc="#1f77b4",
@@ -586,12 +593,16 @@ def animate_run(scn, run, path: str | Path, *, frames: int | None = None,
 
     def update(i: int):
         t = float(times[i])
-        for tr, body in zip(tracks, bodies, strict=True):
-            if tr.exists(t):
-                body.set_xy(tr.polygon(t))
-                body.set_visible(True)
-            else:
-                body.set_visible(False)
+        x0, y0, x1, y1 = scn.world
+        off = 0.012 * max(x1 - x0, y1 - y0)
+        for tr, body, tag in zip(tracks, bodies, tags, strict=True):
+            shown = tr.exists(t)
+            if shown:
+                poly = tr.polygon(t)
+                body.set_xy(poly)
+                tag.set_position((poly[:, 0].max() + off, poly[:, 1].max()))
+            body.set_visible(shown)
+            tag.set_visible(shown)
         p = _position_at(traj, t)
         past = traj[traj[:, 0] <= t, 1:] if len(traj) else np.zeros((0, 2))
         pts = np.vstack([past, p]) if len(traj) else past
@@ -605,11 +616,11 @@ def animate_run(scn, run, path: str | Path, *, frames: int | None = None,
             caption.set_text(f"{ev['t']:.1f} s: {describe_event(ev)}")
         else:
             caption.set_text("cruise along the global path")
-        return [*bodies, travelled, robot, sensor, clock, caption]
+        return [*bodies, *tags, travelled, robot, sensor, clock, caption]
 
     # Blitting: the static scene is drawn once; each frame restores it and draws only the
     # moving artists, then hands the pixels to Pillow (GIF) or ffmpeg (MP4).
-    dynamic = [*bodies, travelled, robot, sensor, clock, caption]
+    dynamic = [*bodies, *tags, travelled, robot, sensor, clock, caption]
     for a in dynamic:
         a.set_animated(True)
     canvas = FigureCanvasAgg(fig)
