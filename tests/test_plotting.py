@@ -266,3 +266,16 @@ def test_core_does_not_import_matplotlib():
 
 def test_scene_fig5_loads():
     assert plot_scene(load_scenario("fig5"), ax=fresh_ax(), node_numbers=True)
+
+
+def test_blocked_run_without_motion_still_draws(tmp_path, small):
+    run = {"status": "blocked", "reason": "no global path",
+           "plan": {"method": "exact", "status": "no_path", "path": [], "length": None},
+           "trajectory": [[0.0, *small.robot.start]],
+           "events": [{"t": 0.0, "kind": "blocked", "reason": "no global path"}]}
+    ax = fresh_ax()
+    assert plot_run(small, run, ax=ax)
+    assert "blocked" in ax.get_title()
+    out = animate_run(small, run, tmp_path / "b.gif", frames=3)
+    with Image.open(out) as im:
+        assert im.format == "GIF"

@@ -320,9 +320,14 @@ def cmd_generate(args) -> int:
         save_scenario(scn, args.out)
     except OSError as exc:
         raise _Fail(f"{args.out}: cannot write ({exc.strerror})") from None
+    from .generate import LIKE
+
+    wanted = LIKE[args.like]["moving"] if args.moving is None else args.moving
+    short = (f" (only {len(scn.dynamic_obstacles)} of {wanted} could be timed to cross "
+             f"the path)" if len(scn.dynamic_obstacles) < wanted else "")
     _echo(args, f"wrote {args.out}: {len(scn.static_obstacles)} static, "
                 f"{len(scn.dynamic_obstacles)} moving obstacles (like {args.like}, "
-                f"seed {args.seed})")
+                f"seed {args.seed}){short}")
     return EXIT_OK
 
 

@@ -871,15 +871,16 @@ def decide(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
     # 5. trapped: maneuver
     if allow_maneuver:
         d = None
+        found: list[bool] = []  # whether some detour exists geometrically
         for k in dict.fromkeys([kh, *threats]):
-            d = _maneuver(ctx, t0, route, known, k, fm)
+            d = _maneuver(ctx, t0, route, known, k, fm, found)
             if d is not None:
                 break
         if d is not None:
             d.events.insert(0, conflict)
             d.meets = sorted(set(d.meets) | set(meets))
             return d
-        if stopped_trap:
+        if stopped_trap and not found:
             # Stepping aside does not help against an obstacle that stays on the path.
             stand = np.array([[0.0, t0], [0.0, t0 + ctx.trap_wait]])
             if fm.first_hit(stand)[2] < 0:
@@ -887,7 +888,11 @@ def decide(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
                 return Decision("blocked", route, np.array([[0.0, t0]]), obstacle=j,
                                 meets=meets, reason=reason,
                                 events=[conflict, {"kind": "blocked", "reason": reason}])
-        d = _evade(ctx, t0, route, known, j)
+        # Against an obstacle that stays on the path, keep standing (and try the detour again
+        # at the next decision) while that is safe; step aside only when it is not.
+        look = max(1.0, 5 * ctx.period)
+        hold_safe = fm.first_hit(np.array([[0.0, t0], [0.0, t0 + look]]))[2] < 0
+        d = None if (stopped_trap and hold_safe) else _evade(ctx, t0, route, known, j)
         if d is not None:
             d.events.insert(0, conflict)
             d.meets = sorted(set(d.meets) | set(meets))
@@ -939,8 +944,11 @@ def _push_out(poly: np.ndarray, eps: float) -> np.ndarray:
 
 
 def _maneuver(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed], kh: int,
-              fm: ForbiddenMap) -> Decision | None:
-    """Detour around obstacle ``known[kh]``: local Dijkstra, then wait/accelerate on it."""
+              fm: ForbiddenMap, found: list[bool]) -> Decision | None:
+    """Detour around obstacle ``known[kh]``: local Dijkstra, then wait/accelerate on it.
+
+    Appends True to ``found`` when a detour exists geometrically (even if its timing against
+    the moving obstacles fails now)."""
     ob = known[kh]
     pos = route.points[0]
     hull = fm.hull(kh)
@@ -958,6 +966,7 @@ def _maneuver(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
         if detour is None:
             continue
         path, rejoin = detour
+        found.append(True)
         new = Route(path, rejoin=rejoin)
         d = decide(ctx, t0, new, known, None, allow_maneuver=False)
         if d.kind in ("blocked",) or (d.kind == "wait" and math.isinf(d.until)):

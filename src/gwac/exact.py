@@ -34,7 +34,7 @@ from .geometry import (
     _enters_fast,
     _maxv,
     _use_grid,
-    _walk_count,
+    _walk,
     pack_polygons,
     tolerance,
 )
@@ -45,6 +45,8 @@ __all__ = ["ExactPath", "exact_plan", "exact_plan_stats"]
 #: Above this many kept nodes, short searches from the goal and from the start (settling at
 #: most this many nodes) first look for a small closed pocket around either.
 ENCLOSED_CHECK = 64
+#: How many recent blocking obstacles each node remembers (tried before a grid walk).
+BLOCKER_CACHE = 4
 
 
 class ExactPath(tuple):
@@ -117,17 +119,32 @@ def _pop(heap, pos, key, size):
 
 
 @njit(cache=True)
-def _seg_hits(ux, uy, vx, vy, V, off, bb, tol, gx0, gy0, gh, gnx, gny, gstart, gitems,
-              use_grid, stamp, sid, ts):
-    """True when segment uv enters some polygon (grid walk from u, or brute force)."""
-    if use_grid:
-        return _walk_count(ux, uy, vx, vy, V, off, bb, tol, gx0, gy0, gh, gnx, gny, gstart,
-                           gitems, stamp, sid, ts, True) > 0
-    for k in range(off.shape[0] - 1):
-        if _bbox_overlap(ux, uy, vx, vy, bb, k, tol):
+def _seg_hits(ux, uy, vx, vy, x, blk, V, off, bb, tol, gx0, gy0, gh, gnx, gny, gstart,
+              gitems, use_grid, stamp, sid, ts):
+    """True when segment uv enters some polygon. The polygons that last blocked segments
+    at node ``x`` (``blk[x]``) are tried first; a newly found blocker joins them."""
+    nb = blk.shape[1]
+    for j in range(nb):
+        k = blk[x, j]
+        if k >= 0 and _bbox_overlap(ux, uy, vx, vy, bb, k, tol):
             if _enters_fast(ux, uy, vx, vy, V, off[k], off[k + 1], tol, ts):
                 return True
-    return False
+    if use_grid:
+        k = _walk(ux, uy, vx, vy, V, off, bb, tol, gx0, gy0, gh, gnx, gny, gstart, gitems,
+                  stamp, sid, ts, True)[1]
+    else:
+        k = -1
+        for i in range(off.shape[0] - 1):
+            if _bbox_overlap(ux, uy, vx, vy, bb, i, tol):
+                if _enters_fast(ux, uy, vx, vy, V, off[i], off[i + 1], tol, ts):
+                    k = i
+                    break
+    if k < 0:
+        return False
+    for j in range(nb - 1, 0, -1):
+        blk[x, j] = blk[x, j - 1]
+    blk[x, 0] = k
+    return True
 
 
 @njit(cache=True)
@@ -162,6 +179,7 @@ def _astar(X, Y, ISV, NB, s, g, V, off, bb, tol, gx0, gy0, gh, gnx, gny, gstart,
     vpar = np.full(m, -1, dtype=np.int64)
     verified = np.zeros(m, dtype=np.bool_)  # par[x] is vpar[x]
     scan_upto = np.zeros(m, dtype=np.int64)  # settled[:scan_upto[x]] all looked at for x
+    blk = np.full((m, BLOCKER_CACHE), -1, dtype=np.int64)  # recent blockers at each node
     K = off.shape[0] - 1
     stamp = np.full(max(K, 1), -1, dtype=np.int64)
     ts = np.empty(2 * _maxv(off) + 2)
@@ -177,8 +195,8 @@ def _astar(X, Y, ISV, NB, s, g, V, off, bb, tol, gx0, gy0, gh, gnx, gny, gstart,
         v = par[x]
         if v >= 0 and not verified[x]:
             tests += 1
-            hit = _seg_hits(X[v], Y[v], X[x], Y[x], V, off, bb, tol, gx0, gy0, gh, gnx, gny,
-                            gstart, gitems, use_grid, stamp, tests, ts)
+            hit = _seg_hits(X[v], Y[v], X[x], Y[x], x, blk, V, off, bb, tol, gx0, gy0, gh,
+                            gnx, gny, gstart, gitems, use_grid, stamp, tests, ts)
             if hit:
                 # the best settled parent with a free segment: only the nodes settled since
                 # x's last scan can beat its verified parent (if any); test them cheapest first
@@ -210,8 +228,9 @@ def _astar(X, Y, ISV, NB, s, g, V, off, bb, tol, gx0, gy0, gh, gnx, gny, gstart,
                 for a in range(nc):
                     u = cand[order[a]]
                     tests += 1
-                    if not _seg_hits(X[u], Y[u], xx, xy, V, off, bb, tol, gx0, gy0, gh, gnx,
-                                     gny, gstart, gitems, use_grid, stamp, tests, ts):
+                    if not _seg_hits(X[u], Y[u], xx, xy, x, blk, V, off, bb, tol, gx0, gy0,
+                                     gh, gnx, gny, gstart, gitems, use_grid, stamp, tests,
+                                     ts):
                         vbest[x] = cost[order[a]]
                         vpar[x] = u
                         break

@@ -193,9 +193,10 @@ def generate_scene(like: str = "env1", n_obstacles: int | None = None,
     around the start-goal line, so that the shortest path has to bend around several of
     them; enlarged obstacles never overlap and start and goal stay free. Scenes are drawn
     until the exact shortest path has a paper-like number of intermediate vertices (2-4 for
-    Environment 1, 4-10 for Environment 2), up to a fixed number of tries. Moving obstacles
-    are then timed to cross that path near when the robot, at cruise speed, gets there (see
-    :func:`_moving_obstacles`).
+    Environment 1, 4-10 for Environment 2, scaled by the square root of the obstacle count
+    relative to the paper's), up to a fixed number of tries (then the closest is kept).
+    Moving obstacles are then timed to cross that path near when the robot, at cruise speed,
+    gets there (see :func:`_moving_obstacles`).
 
     Parameters
     ----------
@@ -238,7 +239,10 @@ def generate_scene(like: str = "env1", n_obstacles: int | None = None,
     side = round(p["side"] * math.sqrt(n / p["obstacles"]), 3)
     start = [round(0.05 * side, 3), round(0.05 * side, 3)]
     goal = [round(0.95 * side, 3), round(0.90 * side, 3)]
-    lo, hi = p["path_vertices"]
+    # the wanted number of intermediate path vertices grows like the side of the world
+    grow = math.sqrt(n / p["obstacles"])
+    lo = max(1, math.floor(p["path_vertices"][0] * grow))
+    hi = max(lo, math.ceil(p["path_vertices"][1] * grow))
     best = None
     for _ in range(40):
         polys = _static_obstacles(rng, n, side, p, start, goal)
@@ -294,11 +298,14 @@ def _moving_obstacles(rng, data, m, like, path):
     point (spread along the path, in encounter order) and a crossing time near the robot's
     arrival there (a few seconds before or after, so that some force a wait or an
     acceleration and some pass clear). Environment 1: all appear at time 0 and move the same
-    way; the middle one's leg ends on the path and it stands there. Environment 2: they
-    appear at different moments; about half move forward across the path, the others cross,
-    turn back and cross again (a leg, then the reverse leg), the second crossing timed on the
-    robot. Start positions are clear of the enlarged static obstacles, of the robot's start
-    and of each other; every obstacle stays inside the world.
+    way (the direction, roughly across the start-goal line, is the best of a few tries); the
+    one given the middle stretch of the path ends its leg on the path 12-22 s before the
+    robot gets there and stands there. Environment 2: they appear at different moments; half
+    of them (rounded down) cross, turn back and cross again (a leg, then the reverse leg),
+    the second crossing timed on the robot, the others cross once. Start positions are clear
+    of the enlarged static obstacles, of the robot's start and of each other; trajectories
+    avoid sweeping through static obstacles whenever the tries allow; every obstacle stays
+    inside the world. The result is sorted in the order the robot meets the obstacles.
     """
     from shapely.geometry import LineString, Point
     from shapely.geometry import Polygon as SPolygon

@@ -521,6 +521,14 @@ def _walk_count(px, py, qx, qy, V, off, bb, tol, gx0, gy0, gh, gnx, gny, gstart,
                 stamp, sid, ts, stop_at_first):
     """Number of polygons segment PQ enters (or 1 at the first one when ``stop_at_first``),
     testing only the polygons of the grid cells it crosses, nearest to P first."""
+    return _walk(px, py, qx, qy, V, off, bb, tol, gx0, gy0, gh, gnx, gny, gstart, gitems,
+                 stamp, sid, ts, stop_at_first)[0]
+
+
+@njit(cache=True)
+def _walk(px, py, qx, qy, V, off, bb, tol, gx0, gy0, gh, gnx, gny, gstart, gitems,
+          stamp, sid, ts, stop_at_first):
+    """:func:`_walk_count`, returning (count, index of the first polygon entered or -1)."""
     dx = qx - px
     dy = qy - py
     # clip PQ to the grid rectangle (Liang-Barsky); outside it there is no polygon
@@ -539,7 +547,7 @@ def _walk_count(px, py, qx, qy, V, off, bb, tol, gx0, gy0, gh, gnx, gny, gstart,
             pp, qq = dy, Y1 - py
         if pp == 0.0:
             if qq < 0.0:
-                return 0
+                return 0, -1
         else:
             r = qq / pp
             if pp < 0.0:
@@ -548,7 +556,7 @@ def _walk_count(px, py, qx, qy, V, off, bb, tol, gx0, gy0, gh, gnx, gny, gstart,
             elif r < t1:
                 t1 = r
     if t0 > t1:
-        return 0
+        return 0, -1
     fx0 = (px + t0 * dx - gx0) / gh
     fy0 = (py + t0 * dy - gy0) / gh
     fx1 = (px + t1 * dx - gx0) / gh
@@ -581,6 +589,7 @@ def _walk_count(px, py, qx, qy, V, off, bb, tol, gx0, gy0, gh, gnx, gny, gstart,
         tdy = np.inf
     steps = abs(jx - ix) + abs(jy - iy)
     c = 0
+    first = -1
     for st in range(steps + 1):
         cell = iy * gnx + ix
         for a in range(gstart[cell], gstart[cell + 1]):
@@ -591,8 +600,10 @@ def _walk_count(px, py, qx, qy, V, off, bb, tol, gx0, gy0, gh, gnx, gny, gstart,
             if _bbox_overlap(px, py, qx, qy, bb, k, tol):
                 if _enters_fast(px, py, qx, qy, V, off[k], off[k + 1], tol, ts):
                     c += 1
+                    if first < 0:
+                        first = k
                     if stop_at_first:
-                        return c
+                        return c, first
         if st == steps:
             break
         if ix == jx:
@@ -607,7 +618,7 @@ def _walk_count(px, py, qx, qy, V, off, bb, tol, gx0, gy0, gh, gnx, gny, gstart,
         else:
             iy += sy
             tmy += tdy
-    return c
+    return c, first
 
 
 @njit(cache=True)

@@ -188,6 +188,13 @@ class Scenario(BaseModel):
     dynamic_obstacles: list[DynamicObstacle] = []
     planner: PlannerConfig = PlannerConfig()
 
+    @field_validator("version", mode="before")
+    @classmethod
+    def _version_is_an_integer(cls, v: Any) -> Any:
+        if isinstance(v, float):  # Literal[1] would take 1.0
+            raise ValueError(f"expected the integer {FORMAT_VERSION}, got the number {v!r}")
+        return v
+
     @field_validator("world")
     @classmethod
     def _world_not_inverted(cls, v: list[float]) -> list[float]:
