@@ -822,7 +822,7 @@ def decide(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
     stopped_trap = False
     threats: list[int] = []
     candidates = []
-    if s_in - ctx.backoff > 1e-9:
+    if s_in - ctx.backoff > 0.5 * ctx.backoff:  # else the robot is already there
         candidates.append(s_in - ctx.backoff)
     candidates.append(0.0)
     for s_w in candidates:

@@ -410,7 +410,7 @@ GRID_MAX_CELLS = 2048
 GRID_MIN_POLYGONS = 24
 #: Below this much work (segments x polygons) the serial kernels are used (thread start-up
 #: costs more than it saves).
-PARALLEL_MIN_WORK = 200_000
+PARALLEL_MIN_WORK = 4_000_000
 
 
 @dataclass(frozen=True)

@@ -496,7 +496,7 @@ def describe_event(ev: Mapping[str, Any]) -> str:
     if kind == "rejoin":
         return "rejoin the global path"
     if kind == "cruise":
-        return "cruise"
+        return "cruise along the path"
     if kind == "blocked":
         return f"blocked: {ev.get('reason', '')}".rstrip(": ")
     if kind == "reached":
