@@ -24,6 +24,7 @@ from gwac.geometry import (
     pack_polygons,
     points_inside_any,
     points_strictly_inside,
+    polygon_problem,
     segments_enter_count,
     segments_free,
     tolerance,
@@ -72,8 +73,8 @@ def random_scene(seed, n_obstacles=None, mode=None):
         kind = str(rng.choice(["rect", "convex", "concave"]))
         center = rng.uniform(2, side - 2, size=2)
         raw = _raw_polygon(rng, kind, center, rng.uniform(1.5, 6.0), lattice)
-        if len(np.unique(raw, axis=0)) < 3 or abs(_area(raw)) < 1e-6:
-            continue
+        if polygon_problem(raw) is not None or abs(_area(raw)) < 1e-6:
+            continue  # not a simple polygon (the scenario loader rejects those)
         polys.append(enlarge_polygon(raw, margin, mode))
     ends = []
     for _ in range(2):

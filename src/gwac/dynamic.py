@@ -846,7 +846,11 @@ def decide(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
             t_stop = since + ctx.trap_wait
             knots = np.array([[0.0, t0], [s_w, t_arr], [s_w, t_stop]]) if s_w > 0 else \
                 np.array([[0.0, t0], [0.0, t_stop]])
-            t1, _, k1 = fm.first_hit(knots)
+            # the place must stay safe a while after the trap wait too, or there will be no
+            # time left to get away when the wait is over
+            check = knots.copy()
+            check[-1, 1] += max(3.0, 10 * ctx.period)
+            t1, _, k1 = fm.first_hit(check)
             if k1 >= 0:
                 trapped_reason = f"obstacle {fm.obstacles[k1]} threatens the waiting place"
                 threats.append(k1)
@@ -890,7 +894,7 @@ def decide(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
                                 events=[conflict, {"kind": "blocked", "reason": reason}])
         # Against an obstacle that stays on the path, keep standing (and try the detour again
         # at the next decision) while that is safe; step aside only when it is not.
-        look = max(1.0, 5 * ctx.period)
+        look = max(3.0, 10 * ctx.period)
         hold_safe = fm.first_hit(np.array([[0.0, t0], [0.0, t0 + look]]))[2] < 0
         d = None if (stopped_trap and hold_safe) else _evade(ctx, t0, route, known, j)
         if d is not None:

@@ -13,10 +13,14 @@ path in the same node numbering), found with much less work by exact reductions:
 3. **Lazy A*.** A* with the Euclidean distance to the goal (a consistent heuristic, so
    the answer is Dijkstra's) generates a settled node's tangent segments on the fly, as
    untested tentative parents; a segment is tested for collisions only when its far end
-   comes out of the queue, and a node whose segment is blocked takes its best settled
-   parent not known to be blocked. Nodes whose distance plus heuristic exceeds the optimum
-   are never settled, and about one segment per settled node is tested (plus the blocked
-   ones), instead of all N^2 / 2.
+   comes out of the queue. A node whose segment is blocked tests its other settled parents
+   cheapest first (only those it has not looked at yet, and only while cheaper than its
+   best verified one), so every pair is tested at most once. Nodes whose distance plus
+   heuristic exceeds the optimum are never settled, and usually only a few segments per
+   settled node are tested, instead of all N^2 / 2.
+4. **Closed pockets.** Short searches from the goal and from the start (at most
+   :data:`ENCLOSED_CHECK` settled nodes) first detect an end walled into a small pocket,
+   which would otherwise settle every node reachable from the other end.
 
 Collision tests use the grid kernels of :mod:`gwac.geometry` (walking the cells from one
 end, stopping at the first obstacle entered) with the tolerance conventions of
@@ -118,17 +122,27 @@ def _pop(heap, pos, key, size):
     return top
 
 
+@njit(cache=True, inline="always")
+def _cached_block(ux, uy, vx, vy, x, blk, V, off, bb, tol, ts):
+    """True when segment uv enters one of the polygons that last blocked segments at x."""
+    for j in range(blk.shape[1]):
+        k = blk[x, j]
+        if k < 0:
+            return False
+        if _bbox_overlap(ux, uy, vx, vy, bb, k, tol):
+            if _enters_fast(ux, uy, vx, vy, V, off[k], off[k + 1], tol, ts):
+                return True
+    return False
+
+
 @njit(cache=True)
 def _seg_hits(ux, uy, vx, vy, x, blk, V, off, bb, tol, gx0, gy0, gh, gnx, gny, gstart,
               gitems, use_grid, stamp, sid, ts):
     """True when segment uv enters some polygon. The polygons that last blocked segments
     at node ``x`` (``blk[x]``) are tried first; a newly found blocker joins them."""
     nb = blk.shape[1]
-    for j in range(nb):
-        k = blk[x, j]
-        if k >= 0 and _bbox_overlap(ux, uy, vx, vy, bb, k, tol):
-            if _enters_fast(ux, uy, vx, vy, V, off[k], off[k + 1], tol, ts):
-                return True
+    if _cached_block(ux, uy, vx, vy, x, blk, V, off, bb, tol, ts):
+        return True
     if use_grid:
         k = _walk(ux, uy, vx, vy, V, off, bb, tol, gx0, gy0, gh, gnx, gny, gstart, gitems,
                   stamp, sid, ts, True)[1]
@@ -264,6 +278,8 @@ def _astar(X, Y, ISV, NB, s, g, V, off, bb, tol, gx0, gy0, gh, gnx, gny, gstart,
                     continue
                 if ISV[y] and not _tangent(X[y], Y[y], -dx, -dy, L, NB, y, tol):
                     continue
+            if _cached_block(vx, vy, X[y], Y[y], y, blk, V, off, bb, tol, ts):
+                continue  # blocked by an obstacle that already blocked segments at y
             tent[y] = c
             par[y] = x
             verified[y] = False
