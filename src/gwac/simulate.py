@@ -479,6 +479,7 @@ class _Sim:
         dt = np.diff(traj[:, 0]) if len(traj) > 1 else np.zeros(0)
         total_wait = float(dt[seg < 1e-12].sum()) if len(dt) else 0.0
         wall = time.perf_counter() - wall0  # the simulation loop, audit excluded
+        _settle_waits(self.events, traj)
         return Run(
             status=status, reason=reason, seed=self.seed, plan=self.plan, trajectory=traj,
             events=self.events, waiting=[self.wait[k] for k in self.order],
@@ -488,6 +489,35 @@ class _Sim:
             distance_m=float(seg.sum()), audit=_run_audit(self.scn, traj),
             decision_times_s=self.dtimes, wall_time_s=wall,
         )
+
+
+#: Width of the label column of :func:`summary_lines` (``gwac demo`` appends rows to it).
+SUMMARY_WIDTH = 36
+
+
+def _settle_waits(events: list[dict], traj: np.ndarray) -> None:
+    """Give each wait event the time actually waited.
+
+    A wait is decided with a planned duration; a later decision (news from sensing) may end
+    it early or replace it before the robot gets to the place. ``duration`` becomes the time
+    the robot then stood at ``at``; the planned value is kept as ``planned_duration``.
+    """
+    for i, ev in enumerate(events):
+        if ev.get("kind") != "wait" or "at" not in ev:
+            continue
+        t_next = next((e["t"] for e in events[i + 1:]
+                       if e.get("kind") in ("wait", "maneuver", "accelerate", "cruise",
+                                            "blocked", "reached") and e["t"] > ev["t"]),
+                      float("inf"))
+        at = np.asarray(ev["at"], dtype=float)
+        here = np.all(np.abs(traj[:, 1:] - at) < 1e-6, axis=1)
+        stood = 0.0
+        for k in range(1, len(traj)):
+            if here[k] and here[k - 1]:
+                lo, hi = max(traj[k - 1, 0], ev["t"]), min(traj[k, 0], t_next)
+                stood += max(0.0, hi - lo)
+        ev["planned_duration"] = ev["duration"]
+        ev["duration"] = float(stood)
 
 
 def summary_lines(scn, run: Run) -> list[str]:
@@ -500,24 +530,24 @@ def summary_lines(scn, run: Run) -> list[str]:
     aud = run.audit
     verdict = "collision-free" if aud.ok else f"{len(aud.violations)} violation(s)"
     mc = aud.min_clearance
-    lines = [
-        f"Search space (number of vertices)   {n_vertices}",
-        f"Number of dynamic obstacles          {len(scn.dynamic_obstacles)}",
-        f"Number of static obstacles           {len(scn.static_obstacles)}",
-        f"Best chromosome ({p.method})            [{fmt(str(v) for v in p.vertices)}]",
-        "Path length of the global plan (m)   "
-        + (f"{p.length:.4f}" if math.isfinite(p.length) else "-"),
-        f"Computation time of the planner (s)  {p.compute_time_s:.6f}",
-        f"Conflicting obstacles                [{fmt(str(k) for k in run.conflicting)}]",
-        f"Robot speed (m/s)                    [{fmt(f'{v:.1f}' for v in run.speeds)}]",
-        f"Waiting vector (s)                   [{fmt(f'{w:.4g}' for w in run.waiting)}]",
-        f"Global time of waiting (s)           {run.total_wait_s:.6f}",
-        f"Status                               {run.status}"
-        + (f" ({run.reason})" if run.reason else ""),
-        "Arrival time (s)                     "
-        + (f"{run.arrival_time_s:.3f}" if run.arrival_time_s is not None else "-"),
-        f"Distance travelled (m)               {run.distance_m:.3f}",
-        f"Audit                                {verdict}, min clearance "
-        + (f"{mc:.3f} m" if math.isfinite(mc) else "-") + f" (margin {scn.margin:g} m)",
+    rows = [
+        ("Search space (number of vertices)", f"{n_vertices}"),
+        ("Number of dynamic obstacles", f"{len(scn.dynamic_obstacles)}"),
+        ("Number of static obstacles", f"{len(scn.static_obstacles)}"),
+        (f"Best chromosome ({p.method})", f"[{fmt(str(v) for v in p.vertices)}]"),
+        ("Path length of the global plan (m)",
+         f"{p.length:.4f}" if math.isfinite(p.length) else "-"),
+        ("Computation time of the planner (s)", f"{p.compute_time_s:.6f}"),
+        ("Conflicting obstacles", f"[{fmt(str(k) for k in run.conflicting)}]"),
+        ("Robot speed (m/s)", f"[{fmt(f'{v:.1f}' for v in run.speeds)}]"),
+        ("Waiting vector (s)", f"[{fmt(f'{w:.4g}' for w in run.waiting)}]"),
+        ("Global time of waiting (s)", f"{run.total_wait_s:.6f}"),
+        ("Status", f"{run.status}" + (f" ({run.reason})" if run.reason else "")),
+        ("Arrival time (s)",
+         f"{run.arrival_time_s:.3f}" if run.arrival_time_s is not None else "-"),
+        ("Distance travelled (m)", f"{run.distance_m:.3f}"),
+        ("Audit", f"{verdict}, min clearance "
+         + (f"{mc:.3f} m" if math.isfinite(mc) else "-") + f" (margin {scn.margin:g} m)"),
     ]
+    lines = [f"{k:<{SUMMARY_WIDTH}} {v}" for k, v in rows]
     return lines
