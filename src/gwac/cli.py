@@ -160,11 +160,11 @@ def cmd_graph(args) -> int:
     return EXIT_OK
 
 
-def _plan_summary(scn, graph, result, exact) -> list[str]:
+def _plan_summary(scn, n_vertices, result, exact) -> list[str]:
     """Table III-like lines: search space, best chromosome, length, time, optimum, ratio."""
     ga = result.method == "ga"
     rows = [
-        ("The search space (number of vertices)", f"{graph.n_vertices}"),
+        ("The search space (number of vertices)", f"{n_vertices}"),
         ("Number of dynamic obstacles", f"{len(scn.dynamic_obstacles)}"),
         ("Number of static obstacles", f"{len(scn.static_obstacles)}"),
         ("Method", result.method + (f" (seed {result.extra['seed']})"
@@ -202,13 +202,17 @@ def cmd_plan(args) -> int:
     _check_out(args.out, (".json",), "--out")
     _check_out(args.plot, (".png", ".svg", ".pdf"), "--plot")
     _check_out(args.convergence, (".png", ".svg", ".pdf"), "--convergence")
+    from .geometry import enlarge_all
     from .plan import plan, plan_exact
     from .visibility import build_visibility
 
     method = args.method or scn.planner.method
     seed = scn.planner.seed if args.seed is None else args.seed
     ga = _ga_overrides(args, scn)
-    graph = build_visibility(scn)
+    # The exact planner needs no matrices (it prunes the graph and tests segments lazily),
+    # so large scenes plan fast; the GA works on A and B.
+    graph = build_visibility(scn) if method == "ga" else None
+    n_vertices = graph.n_vertices if graph is not None else sum(map(len, enlarge_all(scn)))
     progress = None
     bar = None
     maker = _progress_factory(args)
@@ -226,7 +230,7 @@ def cmd_plan(args) -> int:
     data = result.to_dict()
     if method != "exact":
         data["optimum_length"] = float(exact.length) if exact.ok else None
-    for line in _plan_summary(scn, graph, result, exact):
+    for line in _plan_summary(scn, n_vertices, result, exact):
         _echo(args, line)
     if args.out:
         _write_json(args.out, data)
@@ -234,6 +238,8 @@ def cmd_plan(args) -> int:
     if args.plot:
         from .plotting import plot_plan, save_figure
 
+        if args.node_numbers and graph is None:
+            graph = build_visibility(scn)
         save_figure(lambda ax: plot_plan(scn, result, ax=ax, graph=graph,
                                          node_numbers=args.node_numbers), args.plot)
         _echo(args, f"wrote {args.plot}")
