@@ -362,12 +362,20 @@ def plot_run(scn, run, ax=None) -> list:
     if fast:
         handles.append(Line2D([], [], color=ACCEL, lw=3.5, label="accelerated stretch"))
     r = 0.012 * size
-    for k, (at, dur) in enumerate(waits):
+    # Waits close together share one label ("wait 4.03 s, 3.90 s") so labels do not pile up.
+    groups: list[tuple[np.ndarray, list[float]]] = []
+    for at, dur in waits:
         artists.append(ax.add_patch(Circle(at, r, fc="none", ec=WAIT, lw=1.8, zorder=7)))
+        near = next((g for g in groups if np.hypot(*(g[0] - at)) < 4 * r), None)
+        if near is None:
+            groups.append((np.asarray(at, float), [dur]))
+        else:
+            near[1].append(dur)
+    for k, (at, durs) in enumerate(groups):
         dy = 10 if k % 2 == 0 else -14
-        artists.append(ax.annotate(f"wait {dur:.2f} s", at, xytext=(8, dy),
-                                   textcoords="offset points", fontsize=7.5, color=WAIT,
-                                   bbox=box, zorder=8))
+        text = "wait " + ", ".join(f"{d:.2f} s" for d in durs)
+        artists.append(ax.annotate(text, at, xytext=(8, dy), textcoords="offset points",
+                                   fontsize=7.5, color=WAIT, bbox=box, zorder=8))
     if waits:
         handles.append(Line2D([], [], ls="", marker="o", mfc="none", mec=WAIT, mew=1.8, ms=8,
                               label="wait position"))
