@@ -98,7 +98,7 @@ def run_demo(out_dir: str | Path = "gwac-demo", quiet: bool = False,
             bar.close()
     exact = plan_exact(graph)
 
-    run = simulate(scn, method="ga", seed=seed, ga=ga, plan_result=result)
+    run = simulate(scn, method="ga", seed=seed, ga=ga, plan_result=result, graph=graph)
     data = run.to_dict()
 
     say(f"gwac demo: built-in scenario {DEMO_SCENE!r} ({scn.name})")

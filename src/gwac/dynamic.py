@@ -653,6 +653,18 @@ def _slack(ctx: DynamicContext, ob: Sensed, vref: float) -> float:
     return ctx.period * (ob.speed + vref)
 
 
+def _in_slack_ring(ctx: DynamicContext, pos, known: list[Sensed], t0: float) -> set[int]:
+    """Obstacles whose slack ring already holds the robot at ``pos``: they are taken without
+    slack, so the robot may move out of the ring."""
+    plain = set()
+    vref = max((o.speed for o in known), default=0.0)
+    for o in known:
+        n, c = ctx.hull_hp(o, _slack(ctx, o, vref))
+        if np.all(n @ (pos - o.position(t0)) < c - ctx.tol):
+            plain.add(o.index)
+    return plain
+
+
 def forbidden_map(ctx: DynamicContext, route: Route, known: list[Sensed], t0: float,
                   plain: set[int] | None = None) -> ForbiddenMap:
     """Forbidden (s, t) polygons of ``route`` (starting at time ``t0``) against ``known``.
@@ -661,7 +673,8 @@ def forbidden_map(ctx: DynamicContext, route: Route, known: list[Sensed], t0: fl
     inside the slack ring and must be allowed to move out of it).
     """
     plain = plain or set()
-    key = tuple((o.index, o.t, o.index in plain) for o in known)
+    key = tuple((o.index, o.t, *np.asarray(o.q).tolist(), *np.asarray(o.v).tolist(),
+                 o.index in plain) for o in known)
     cached = ctx._obs_cache
     if cached is None or cached[0] != key:
         vref = max((o.speed for o in known), default=0.0)
@@ -787,13 +800,7 @@ def decide(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
     vc = ctx.speed
     Lr = route.length
     pos = route.points[0]
-    # Obstacles whose slack ring already holds the robot are taken without slack.
-    plain = set()
-    vref = max((o.speed for o in known), default=0.0)
-    for o in known:
-        n, c = ctx.hull_hp(o, _slack(ctx, o, vref))
-        if np.all(n @ (pos - o.position(t0)) < c - ctx.tol):
-            plain.add(o.index)
+    plain = _in_slack_ring(ctx, pos, known, t0)
     fm = forbidden_map(ctx, route, known, t0, plain)
     meets = fm.meets(t0 + 2.0 * Lr / vc + 60.0)
     cruise = _cruise_tail([(0.0, t0)], Lr, vc)
@@ -1073,12 +1080,13 @@ def _evade(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
     back = segments_free(cand, np.repeat(nxt[None, :], len(cand), axis=0), ctx.static_packed,
                          ctx.tol)
     best = None
+    plain = _in_slack_ring(ctx, pos, known, t0)
     for i in np.flatnonzero(free):
         e = cand[i]
         pts = [pos, e, *route.points[1:]] if back[i] else [pos, e, *route.points]
         r = Route(pts)
         d = float(np.hypot(*(e - pos)))
-        fm = forbidden_map(ctx, r, known, t0)
+        fm = forbidden_map(ctx, r, known, t0, plain)
         t_arr = t0 + d / vmax
         far = t_arr + 10.0
         th, _, kh = fm.first_hit(np.array([[0.0, t0], [d, t_arr], [d, far]]))

@@ -87,7 +87,9 @@ def penalty(graph: VisibilityGraph) -> float:
     """The infeasibility penalty ``pi = (N + 2) * D`` of eq. 3.
 
     ``D`` is the largest distance between any two nodes of the graph (feasible or not), so
-    that ``pi`` exceeds the length of every feasible path (at most N + 1 segments).
+    that ``pi`` exceeds the length of every feasible path (at most N + 1 segments). ``D`` is
+    taken as at least 1, so that the penalty stays positive in degenerate scenes (all nodes
+    at one point).
     """
     nodes = np.asarray(graph.nodes, dtype=float)
     diff = nodes[:, None, :] - nodes[None, :, :]

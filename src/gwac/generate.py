@@ -41,7 +41,7 @@ def random_polygon(rng: np.random.Generator, center, radius: float, kind: str = 
     """A random polygon inside the disc (``center``, ``radius``).
 
     ``kind`` is ``"rect"`` (axis-aligned rectangle) or ``"convex"`` (3 to 6 vertices on a
-    jittered circle, so convex, counter-clockwise).
+    jittered circle: their convex hull, in shapely's vertex order).
     """
     cx, cy = center
     if kind == "rect":

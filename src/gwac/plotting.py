@@ -539,8 +539,8 @@ def animate_run(scn, run, path: str | Path, *, frames: int | None = None,
     path : str or Path
         ``.gif`` or ``.mp4``.
     frames : int, optional
-        Number of frames (at a fixed time step over the run). Default: about 10 per second
-        of run time, between 100 and 160.
+        Number of frames (at a fixed time step over the run). Default: one per second of
+        run time, clamped to 100..160.
     fps : float
         Frames per second of the file.
     dpi : int

@@ -107,7 +107,9 @@ class Run:
         return self.status == "reached"
 
     def to_dict(self) -> dict[str, Any]:
-        """The run file of ``scenario-format.md`` (format version 1) plus reason and audit."""
+        """The run file of ``scenario-format.md`` (format version 1) plus ``reason``,
+        ``conflicting`` (the obstacle index of each ``waiting``/``speeds`` entry) and
+        ``audit``."""
         return {
             "version": 1,
             "status": self.status,
@@ -118,6 +120,7 @@ class Run:
             "events": [_jsonable(e) for e in self.events],
             "waiting": [round(float(w), 6) for w in self.waiting],
             "speeds": [round(float(v), 6) for v in self.speeds],
+            "conflicting": [int(k) for k in self.conflicting],
             "total_wait_s": round(float(self.total_wait_s), 6),
             "arrival_time_s": (None if self.arrival_time_s is None
                                else round(float(self.arrival_time_s), 6)),
@@ -285,7 +288,7 @@ def _s_at(knots: np.ndarray, t: float) -> float:
 
 
 def simulate(scn, method: str | None = None, seed: int | None = None, ga=None,
-             plan_result: PlanResult | None = None) -> Run:
+             plan_result: PlanResult | None = None, graph=None) -> Run:
     """Plan the global path, then drive the robot through the moving obstacles.
 
     Parameters
@@ -299,6 +302,8 @@ def simulate(scn, method: str | None = None, seed: int | None = None, ga=None,
         GA settings.
     plan_result : PlanResult, optional
         A global plan already made for ``scn`` (then ``method``/``seed``/``ga`` are unused).
+    graph : VisibilityGraph, optional
+        The visibility graph of ``scn`` when already built (saves rebuilding it).
 
     Returns
     -------
@@ -314,7 +319,7 @@ def simulate(scn, method: str | None = None, seed: int | None = None, ga=None,
     ('reached', True)
     """
     seed = scn.planner.seed if seed is None else int(seed)
-    graph = build_visibility(scn)
+    graph = build_visibility(scn) if graph is None else graph
     if plan_result is None:
         plan_result = plan(scn, method, seed=seed, ga=ga, graph=graph)
     start = np.asarray(scn.robot.start, dtype=float)
