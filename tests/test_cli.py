@@ -462,3 +462,26 @@ def test_plan_no_path_real_process(tmp_path):
     assert proc.returncode == 3
     assert proc.stdout == ""
     assert proc.stderr.count("\n") == 1 and "no collision-free path" in proc.stderr
+
+
+@pytest.mark.parametrize("argv, what", [
+    (["plan", "fig5", "--seed", "-1"], "--seed: must be >= 0"),
+    (["simulate", "fig5", "--method", "exact", "--seed", "-2"], "--seed: must be >= 0"),
+    (["plan", "fig5", "--stall", "0"], "--stall:"),
+    (["simulate", "fig5", "--method", "exact", "--sensing-period", "inf"],
+     "--sensing-period: must be a finite number > 0"),
+    (["simulate", "fig5", "--method", "exact", "--sensing-period", "0"],
+     "--sensing-period: must be a finite number > 0"),
+])
+def test_bad_flags_give_one_line(capsys, argv, what):
+    assert main([*argv, "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("gwac: error:") and what in err[0]
+
+
+def test_plot_into_a_directory_is_one_line(tmp_path, capsys):
+    target = tmp_path / "fig.png"
+    target.mkdir()
+    assert main(["plan", "fig5", "--method", "exact", "--plot", str(target), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "is a directory" in err[0]

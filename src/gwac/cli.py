@@ -9,6 +9,7 @@ is a status, reported in plain words with exit status 3.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
 from collections.abc import Callable, Sequence
@@ -55,8 +56,28 @@ def _check_out(path: str | None, suffixes: tuple[str, ...], option: str) -> None
     p = Path(path)
     if p.suffix.lower() not in suffixes:
         raise _Fail(f"{path}: {option} must end in {' or '.join(suffixes)}")
-    if p.parent and not p.parent.exists():
+    if not p.parent.exists():
         raise _Fail(f"{path}: {option}: folder {str(p.parent)!r} does not exist")
+    if p.is_dir():
+        raise _Fail(f"{path}: {option}: is a directory, not a file")
+
+
+@contextlib.contextmanager
+def _writing(path: str):
+    """Turn a failure to write ``path`` into one line (exit 2) instead of a traceback."""
+    try:
+        yield
+    except OSError as exc:
+        raise _Fail(f"{path}: cannot write ({exc.strerror or exc})") from None
+
+
+def _seed_of(args, scn=None) -> int:
+    """The ``--seed`` flag (checked: a whole number >= 0), else the scenario's seed."""
+    if args.seed is None:
+        return scn.planner.seed
+    if args.seed < 0:
+        raise _Fail(f"--seed: must be >= 0 (got {args.seed})")
+    return args.seed
 
 
 def _progress_factory(args) -> Callable[[int, str], Any] | None:
@@ -100,8 +121,9 @@ def _ga_overrides(args, scn):
         return GAConfig.model_validate(data)
     except ValidationError as exc:
         err = exc.errors()[0]
-        field = ".".join(str(p) for p in err["loc"])
-        raise _Fail(f"--{field.split('.')[0].replace('_', '-')}: {err['msg']}") from None
+        field = str(err["loc"][0])
+        flag = {"stall_generations": "stall"}.get(field, field).replace("_", "-")
+        raise _Fail(f"--{flag}: {err['msg']}") from None
 
 
 # --------------------------------------------------------------------------------------
@@ -203,11 +225,11 @@ def cmd_plan(args) -> int:
     _check_out(args.plot, (".png", ".svg", ".pdf"), "--plot")
     _check_out(args.convergence, (".png", ".svg", ".pdf"), "--convergence")
     from .geometry import enlarge_all
-    from .plan import plan, plan_exact
+    from .plan import PlanStatus, plan, plan_exact
     from .visibility import build_visibility
 
     method = args.method or scn.planner.method
-    seed = scn.planner.seed if args.seed is None else args.seed
+    seed = _seed_of(args, scn)
     ga = _ga_overrides(args, scn)
     # The exact planner needs no matrices (it prunes the graph and tests segments lazily),
     # so large scenes plan fast; the GA works on A and B.
@@ -238,21 +260,21 @@ def cmd_plan(args) -> int:
     if args.plot:
         from .plotting import plot_plan, save_figure
 
-        if args.node_numbers and graph is None:
-            graph = build_visibility(scn)
-        save_figure(lambda ax: plot_plan(scn, result, ax=ax, graph=graph,
-                                         node_numbers=args.node_numbers), args.plot)
+        with _writing(args.plot):
+            save_figure(lambda ax: plot_plan(scn, result, ax=ax, graph=graph,
+                                             node_numbers=args.node_numbers), args.plot)
         _echo(args, f"wrote {args.plot}")
     if args.convergence:
         if "history" not in result.extra:
             raise _Fail("--convergence needs --method ga (the exact planner has no history)")
         from .plotting import plot_convergence, save_figure
 
-        save_figure(lambda ax: plot_convergence(result, ax=ax), args.convergence,
-                    figsize=(7.5, 4.5))
+        with _writing(args.convergence):
+            save_figure(lambda ax: plot_convergence(result, ax=ax), args.convergence,
+                        figsize=(7.5, 4.5))
         _echo(args, f"wrote {args.convergence}")
     if not result.ok:
-        if result.status.value == "no_path":
+        if result.status is PlanStatus.NO_PATH:
             print(f"{args.file}: no collision-free path from start to goal "
                   f"(the goal is unreachable among the enlarged obstacles)", file=sys.stderr)
         else:
@@ -276,12 +298,19 @@ def cmd_simulate(args) -> int:
     from .simulate import simulate, summary_lines
 
     if args.sensing_period is not None:
-        if not args.sensing_period > 0:
-            raise _Fail(f"--sensing-period: must be > 0 (got {args.sensing_period:g})")
-        dyn = scn.planner.dynamic.model_copy(update={"sensing_period": args.sensing_period})
+        from pydantic import ValidationError
+
+        from .scenario import DynamicConfig
+
+        try:
+            dyn = DynamicConfig.model_validate(
+                {**scn.planner.dynamic.model_dump(), "sensing_period": args.sensing_period})
+        except ValidationError:
+            raise _Fail(f"--sensing-period: must be a finite number > 0 "
+                        f"(got {args.sensing_period:g})") from None
         scn = scn.with_planner(dynamic=dyn)
     method = args.method or scn.planner.method
-    seed = scn.planner.seed if args.seed is None else args.seed
+    seed = _seed_of(args, scn)
     ga = _ga_overrides(args, scn)
     run = simulate(scn, method=method, seed=seed, ga=ga)
     for line in summary_lines(scn, run):
@@ -292,12 +321,14 @@ def cmd_simulate(args) -> int:
     if args.plot:
         from .plotting import plot_run, save_figure
 
-        save_figure(lambda ax: plot_run(scn, run, ax=ax), args.plot)
+        with _writing(args.plot):
+            save_figure(lambda ax: plot_run(scn, run, ax=ax), args.plot)
         _echo(args, f"wrote {args.plot}")
     if args.animate:
         from .plotting import animate_run
 
-        animate_run(scn, run, args.animate)
+        with _writing(args.animate):
+            animate_run(scn, run, args.animate)
         _echo(args, f"wrote {args.animate}")
     if run.status != "reached":
         print(f"{args.file}: the robot did not reach the goal: {run.status} "
@@ -315,8 +346,7 @@ def cmd_generate(args) -> int:
         raise _Fail(f"--obstacles: must be >= 1 (got {args.obstacles})")
     if args.moving is not None and args.moving < 0:
         raise _Fail(f"--moving: must be >= 0 (got {args.moving})")
-    if args.seed < 0:
-        raise _Fail(f"--seed: must be >= 0 (got {args.seed})")
+    _seed_of(args)
     try:
         scn = generate_scene(args.like, n_obstacles=args.obstacles, n_moving=args.moving,
                              seed=args.seed)

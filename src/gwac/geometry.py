@@ -148,7 +148,7 @@ def enlarge_polygon(coords, margin: float, mode: str = "bbox") -> np.ndarray:
     grown = shapely.geometry.polygon.orient(grown, 1.0)
     ring = np.asarray(grown.exterior.coords)[:-1]
     ring = _drop_collinear(ring)
-    # Start at the enlarged vertex nearest to the raw first vertex's mitre direction.
+    # Start at the enlarged vertex nearest to the raw first vertex.
     first = int(np.argmin(np.hypot(*(ring - pts[0]).T)))
     return np.roll(ring, -first, axis=0)
 
@@ -176,7 +176,7 @@ def inside_world(p, world, tol: float | None = None) -> bool:
     return bool(xmin - tol <= p[0] <= xmax + tol and ymin - tol <= p[1] <= ymax + tol)
 
 
-def obstacles_containing(p, polys: list[np.ndarray], tol: float = 1e-9) -> list[int]:
+def obstacles_containing(p, polys: list[np.ndarray], tol: float) -> list[int]:
     """Indices of the polygons that contain ``p`` strictly (not on the boundary)."""
     if not polys:
         return []

@@ -571,7 +571,7 @@ def scenario_from_dict(data: Any, source: str | None = None) -> Scenario:
 
 
 def _check_scene(scn: Scenario, source: str | None) -> None:
-    from .geometry import enlarge_all, inside_world, obstacles_containing
+    from .geometry import enlarge_all, inside_world, obstacles_containing, tolerance
 
     polys = enlarge_all(scn)
     for name in ("start", "goal"):
@@ -581,7 +581,7 @@ def _check_scene(scn: Scenario, source: str | None) -> None:
                 f"({p[0]:g}, {p[1]:g}) is outside the world "
                 f"[{', '.join(f'{v:g}' for v in scn.world)}]",
                 field=f"robot.{name}", source=source)
-        inside = obstacles_containing(p, polys)
+        inside = obstacles_containing(p, polys, tolerance(scn.world))
         if inside:
             k = inside[0]
             raise ScenarioError(
