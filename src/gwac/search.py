@@ -61,8 +61,8 @@ def shortest_path_subset(
 ) -> tuple[float, list[int]]:
     """Dijkstra from ``src`` to ``dst`` using only the nodes in ``subset`` (plus src, dst).
 
-    Used by the GA's repair operator (the vertices of the crossed obstacles) and by the
-    on-line maneuver (the vertices around an obstacle).
+    The reference for the compiled local searches of the GA's repair operator
+    (``gwac.ga``, the vertices of the crossed obstacles), which the tests compare with it.
     """
     keep = np.unique(np.concatenate([[src, dst], np.asarray(subset, dtype=np.int64)]))
     sub = A[np.ix_(keep, keep)]
