@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import math
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -105,9 +106,7 @@ def _ga_overrides(args, scn):
     for op in ("crossover", "mutation", "repair", "gene_inversion", "block_inversion"):
         value = getattr(args, op, None)
         if value is not None:
-            from .scenario import Rate
-
-            changes[op] = Rate(generation=value[0], individual=value[1])
+            changes[op] = {"generation": value[0], "individual": value[1]}
     if not changes:
         return scn.planner.ga
     from pydantic import ValidationError
@@ -115,8 +114,7 @@ def _ga_overrides(args, scn):
     from .scenario import GAConfig
 
     data = scn.planner.ga.model_dump()
-    data.update({k: (v.model_dump() if hasattr(v, "model_dump") else v)
-                 for k, v in changes.items()})
+    data.update(changes)
     try:
         return GAConfig.model_validate(data)
     except ValidationError as exc:
@@ -171,7 +169,7 @@ def cmd_graph(args) -> int:
     from .visibility import build_visibility
 
     graph = build_visibility(scn)
-    feasible = int((graph.A >= 0).sum() // 2)
+    feasible = int(graph.feasible.sum() // 2)
     _echo(args, f"{args.file}: {graph.n_vertices} vertices + start + goal, "
                 f"{feasible} feasible segments")
     if args.out:
@@ -208,13 +206,13 @@ def _plan_summary(scn, n_vertices, result, exact) -> list[str]:
         rows.append(("Path (nodes)", chrom))
         rows.append(("Path length (m)", f"{result.length:.4f}" if result.ok else "-"))
         rows.append(("Computation time (s)", f"{result.compute_time_s:.6f}"))
-    if exact is not None and exact is not result:
+    if exact is not result:
         ratio = (result.length / exact.length if result.ok and exact.ok and exact.length > 0
                  else float("nan"))
         rows.append(("Exact optimum (m)",
                      (f"{exact.length:.4f} [" + " ".join(str(v) for v in exact.vertices) + "]")
                      if exact.ok else "no path"))
-        rows.append(("Ratio to optimum", f"{ratio:.6f}" if ratio == ratio else "-"))
+        rows.append(("Ratio to optimum", f"{ratio:.6f}" if not math.isnan(ratio) else "-"))
     width = max(len(r[0]) for r in rows)
     return [f"{k:<{width}}  {v}" for k, v in rows]
 
