@@ -278,15 +278,21 @@ def _mutate(a, la, out, genes, mark, stamp, rng):
 
 
 @njit(cache=True)
-def _invert_genes(a, la, out, rng):
-    """Swap two intermediate genes; returns the child's length (0: no child)."""
-    m = la - 2
-    if m < 2:
-        return 0
+def _two_positions(m, rng):
+    """Two distinct intermediate positions in 1..m, uniformly (m >= 2)."""
     i = 1 + rng.integers(0, m)
     j = 1 + rng.integers(0, m - 1)
     if j >= i:
         j += 1
+    return i, j
+
+
+@njit(cache=True)
+def _invert_genes(a, la, out, rng):
+    """Swap two intermediate genes; returns the child's length (0: no child)."""
+    if la - 2 < 2:
+        return 0
+    i, j = _two_positions(la - 2, rng)
     for t in range(la):
         out[t] = a[t]
     out[i] = a[j]
@@ -297,13 +303,9 @@ def _invert_genes(a, la, out, rng):
 @njit(cache=True)
 def _invert_block(a, la, out, rng):
     """Reverse a block of at least two intermediate genes; returns the child's length."""
-    m = la - 2
-    if m < 2:
+    if la - 2 < 2:
         return 0
-    i = 1 + rng.integers(0, m)
-    j = 1 + rng.integers(0, m - 1)
-    if j >= i:
-        j += 1
+    i, j = _two_positions(la - 2, rng)
     if i > j:
         i, j = j, i
     for t in range(la):
