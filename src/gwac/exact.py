@@ -52,6 +52,10 @@ ENCLOSED_CHECK = 64
 BLOCKER_CACHE = 4
 
 
+def _no_path() -> ExactPath:
+    return ExactPath((float("inf"), []))
+
+
 class ExactPath(tuple):
     """``(length, nodes)``: the optimum (``inf`` when unreachable) and its 0-based nodes in
     the paper's numbering of the full node list (vertices, then start, then goal)."""
@@ -96,11 +100,10 @@ def exact_plan_stats(polygons, start, goal, world) -> tuple[ExactPath, dict]:
     s, g = n - 2, n - 1
     stats = {"nodes": n, "kept": int(kept.sum()), "tested": 0}
     if not (kept[s] and kept[g]):
-        return ExactPath((float("inf"), [])), stats
+        return _no_path(), stats
     idx = np.flatnonzero(kept)
     use_grid = _use_grid(packed)
-    gr = packed.grid if use_grid else Grid(0.0, 0.0, 1.0, 1, 1, np.zeros(2, np.int64),
-                                           np.zeros(0, np.int64))
+    gr = packed.grid if use_grid else Grid.empty()
     args = (np.ascontiguousarray(nodes[idx, 0]), np.ascontiguousarray(nodes[idx, 1]),
             isvert[idx], np.ascontiguousarray(nb[idx]), len(idx) - 2, len(idx) - 1,
             packed.V, packed.off, packed.bbox, float(tol), *gr.args(), use_grid)
@@ -113,11 +116,11 @@ def exact_plan_stats(polygons, start, goal, world) -> tuple[ExactPath, dict]:
             _, _, tests, exhausted = _astar(*a, ENCLOSED_CHECK, BLOCKER_CACHE)
             stats["tested"] += int(tests)
             if exhausted:
-                return ExactPath((float("inf"), [])), stats
+                return _no_path(), stats
     L, pred, tests, _ = _astar(*args, m + 1, BLOCKER_CACHE)
     stats["tested"] += int(tests)
     if not np.isfinite(L):
-        return ExactPath((float("inf"), [])), stats
+        return _no_path(), stats
     path = [len(idx) - 1]
     while path[-1] != len(idx) - 2:
         path.append(int(pred[path[-1]]))

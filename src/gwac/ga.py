@@ -50,7 +50,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numba import njit
 
-from .geometry import _bbox_overlap, _enters
+from .geometry import _bbox_overlap, _enters, _maxv
 from .plan import PlanResult, PlanStatus, result_from_nodes
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -420,10 +420,7 @@ def _detour_level(u, v, level, A, nodes, obstacle, n_vertices, V, off, bb, tol, 
 def _compute_detour(u, v, A, nodes, obstacle, n_vertices, V, off, bb, tol, out):
     """Shortest detour u -> v (path into ``out``); returns (length, level), length 0: none."""
     n = A.shape[0]
-    maxv = 0
-    for k in range(off.shape[0] - 1):
-        maxv = max(maxv, off[k + 1] - off[k])
-    ts = np.empty(2 * maxv + 2)
+    ts = np.empty(2 * _maxv(off) + 2)
     sub = np.empty(n + 2, dtype=np.int64)
     dist = np.empty(n + 2)
     prev = np.empty(n + 2, dtype=np.int64)
@@ -965,7 +962,7 @@ def plan_ga(graph: VisibilityGraph, config: GAConfig, seed: int = 0,
     length = out["fitness"] if ok else math.inf
     counts = {k: int(v) for k, v in zip(OPERATOR_COUNTS, prob.counts, strict=True)}
     return result_from_nodes(
-        graph, "ga", status, out["chromosome"], length, dt,
+        graph.nodes, "ga", status, out["chromosome"], length, dt,
         history=out["history"], penalty=prob.pi,
         first_feasible_generation=out["first_feasible_generation"],
         best_generation=out["best_generation"], generations_run=out["generations_run"],

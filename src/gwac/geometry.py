@@ -323,9 +323,7 @@ def _count_matrix(nodes, V, off, bb, tol):
     """B-like matrix: for every node pair, the number of polygons the segment enters."""
     n = nodes.shape[0]
     K = off.shape[0] - 1
-    maxv = 0
-    for k in range(K):
-        maxv = max(maxv, off[k + 1] - off[k])
+    maxv = _maxv(off)
     out = np.zeros((n, n), dtype=np.int64)
     for i in prange(n):
         ts = np.empty(2 * maxv + 2)
@@ -347,10 +345,7 @@ def _count_matrix(nodes, V, off, bb, tol):
 @njit(cache=True)
 def _brute_chunk(c0, step, P, Q, V, off, bb, tol, stop_at_first, out):
     K = off.shape[0] - 1
-    maxv = 0
-    for k in range(K):
-        maxv = max(maxv, off[k + 1] - off[k])
-    ts = np.empty(2 * maxv + 2)
+    ts = np.empty(2 * _maxv(off) + 2)
     for i in range(c0, P.shape[0], step):
         px, py, qx, qy = P[i, 0], P[i, 1], Q[i, 0], Q[i, 1]
         c = 0
@@ -431,6 +426,11 @@ class Grid:
         """The grid as kernel arguments."""
         return (self.x0, self.y0, self.h, self.nx, self.ny, self.start, self.items)
 
+    @classmethod
+    def empty(cls) -> Grid:
+        """A one-cell grid listing no polygon (the kernels' argument when no grid is used)."""
+        return cls(0.0, 0.0, 1.0, 1, 1, np.zeros(2, dtype=np.int64), np.zeros(0, np.int64))
+
 
 @njit(cache=True)
 def _grid_cells(bb, x0, y0, h, nx, ny, pad):
@@ -470,7 +470,7 @@ def build_grid(packed: Packed, cell: float | None = None) -> Grid:
     """
     bb = packed.bbox
     if packed.count == 0:
-        return Grid(0.0, 0.0, 1.0, 1, 1, np.zeros(2, dtype=np.int64), np.zeros(0, np.int64))
+        return Grid.empty()
     xmin, ymin = float(bb[:, 0].min()), float(bb[:, 1].min())
     xmax, ymax = float(bb[:, 2].max()), float(bb[:, 3].max())
     size = max(xmax - xmin, ymax - ymin, 1e-300)
@@ -753,8 +753,7 @@ def visibility_matrices(nodes: np.ndarray, usable: np.ndarray, packed: Packed, t
     usable = np.ascontiguousarray(usable, dtype=np.bool_)
     n = len(nodes)
     use_grid = _use_grid(packed)
-    g = packed.grid if use_grid else Grid(0.0, 0.0, 1.0, 1, 1, np.zeros(2, np.int64),
-                                          np.zeros(0, np.int64))
+    g = packed.grid if use_grid else Grid.empty()
     args = (nodes, usable, packed.V, packed.off, packed.bbox, float(tol), *g.args(), use_grid)
     work = n * n // 2 * (min(packed.count, 40) if use_grid else max(packed.count, 1))
     if work >= PARALLEL_MIN_WORK:

@@ -89,7 +89,7 @@ class PlanResult:
 
 
 def result_from_nodes(
-    graph: VisibilityGraph,
+    coords: np.ndarray,
     method: str,
     status: PlanStatus,
     nodes: list[int],
@@ -97,12 +97,13 @@ def result_from_nodes(
     compute_time_s: float,
     **extra: Any,
 ) -> PlanResult:
-    """Make a :class:`PlanResult` from 0-based graph nodes."""
+    """Make a :class:`PlanResult` from 0-based node indices into ``coords`` (the node
+    coordinates in the paper's numbering, e.g. ``graph.nodes``)."""
     return PlanResult(
         method=method,
         status=status,
         vertices=tuple(int(n) + 1 for n in nodes),
-        path=graph.nodes[list(nodes)] if nodes else np.zeros((0, 2)),
+        path=np.asarray(coords)[list(nodes)] if nodes else np.zeros((0, 2)),
         length=float(length),
         compute_time_s=float(compute_time_s),
         extra=dict(extra),
@@ -124,7 +125,7 @@ def plan_exact(graph: VisibilityGraph) -> PlanResult:
     length, nodes = shortest_path(graph.A, graph.start, graph.goal)
     dt = time.perf_counter() - t0
     status = PlanStatus.OK if nodes else PlanStatus.NO_PATH
-    return result_from_nodes(graph, "exact", status, nodes, length, dt)
+    return result_from_nodes(graph.nodes, "exact", status, nodes, length, dt)
 
 
 def plan_exact_scenario(scn: Scenario) -> PlanResult:
@@ -148,14 +149,8 @@ def plan_exact_scenario(scn: Scenario) -> PlanResult:
     length, nodes = exact_plan(polygons, scn.robot.start, scn.robot.goal, tuple(scn.world))
     dt = time.perf_counter() - t0
     coords = np.concatenate([*polygons, np.asarray([scn.robot.start, scn.robot.goal], float)])
-    return PlanResult(
-        method="exact",
-        status=PlanStatus.OK if nodes else PlanStatus.NO_PATH,
-        vertices=tuple(int(v) + 1 for v in nodes),
-        path=coords[nodes] if nodes else np.zeros((0, 2)),
-        length=float(length),
-        compute_time_s=float(dt),
-    )
+    status = PlanStatus.OK if nodes else PlanStatus.NO_PATH
+    return result_from_nodes(coords, "exact", status, nodes, length, dt)
 
 
 def plan(

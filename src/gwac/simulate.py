@@ -225,20 +225,16 @@ class _World:
                 first = min(first, int(hit[0]))
         return -1 if first == len(ts) else first
 
-    def sense(self, t: float, robot_xy: np.ndarray) -> tuple[list[dict], bool]:
-        """Apply a sensing at time ``t``; returns (events, whether a decision is due)."""
+    def sense(self, t: float, robot_xy: np.ndarray) -> list[dict]:
+        """Apply a sensing at time ``t``; returns its ``detect`` events (without ``t``)."""
         events: list[dict] = []
-        redecide = False
         ts = np.array([t])
         for k, (near, vel, pos) in enumerate(self.view(ts, robot_xy[None, :])):
             if near[0]:
                 v = vel[0].copy()
                 kn = self.known.get(k)
                 if k not in self.in_view:
-                    events.append({"t": t, "kind": "detect", "obstacle": k})
-                    redecide = True
-                elif kn is None or np.any(v != kn.v):
-                    redecide = True
+                    events.append({"kind": "detect", "obstacle": k})
                 if kn is None or np.any(v != kn.v) or k not in self.in_view:
                     stopped = (kn.stopped_since if (kn is not None and kn.stopped
                                                     and not np.any(v)) else t)
@@ -247,7 +243,7 @@ class _World:
                 self.in_view.add(k)
             else:
                 self.in_view.discard(k)
-        return events, redecide
+        return events
 
 
 # --------------------------------------------------------------------------------------
@@ -416,9 +412,8 @@ class _Sim:
         t = 0.0
         status, reason = "timeout", ""
         pos = route.points[0]
-        evs, _ = self.world.sense(0.0, pos)
-        for e in evs:
-            self._log(e["t"], {k: v for k, v in e.items() if k != "t"})
+        for e in self.world.sense(0.0, pos):
+            self._log(0.0, e)
         d = self._decide(t, route, None)
         pending_rejoin = None
         if route.length <= 1e-9:  # already at the goal
@@ -470,9 +465,8 @@ class _Sim:
                 status, reason = "timeout", f"not at the goal after {self.timeout:g} s"
                 break
             if news:
-                evs, _ = self.world.sense(t, pos)
-                for e in evs:
-                    self._log(e["t"], {k: v for k, v in e.items() if k != "t"})
+                for e in self.world.sense(t, pos):
+                    self._log(t, e)
             d = self._decide(t, route, self._standing_since())
         else:  # pragma: no cover - safety net
             status, reason = "timeout", "too many events"
