@@ -15,7 +15,9 @@ Reported per environment (markdown table):
   reached the goal and where that traversal exists (target median <= 1.0; the robot may
   accelerate, the reference may not). When an obstacle stops on the global path for good no
   traversal of it exists (the robot had to detour): those runs are counted apart, and a second
-  ratio compares with the time-optimal traversal of the path the robot actually drove;
+  ratio compares with the time-optimal traversal of the path the robot actually drove (runs
+  where even that does not exist are counted apart too: the robot got past an obstacle
+  before it stopped on the path by going faster than cruise, which the reference may not);
 * decision time: wall time inside :func:`gwac.dynamic.decide`, per decision, median and p95
   over all decisions of all runs (target median < 1 ms);
 * whole-run time: wall time of the simulation loop (planning and audit excluded), and of
@@ -55,6 +57,7 @@ def run_env(env: str, runs: int, method: str, seed0: int) -> dict:
     simulate(warm, method="exact")  # compile the kernels outside the measurement
     ok = reached = 0
     ratios, ratios_x, dtimes, loop_s, sim_s, ref_inf = [], [], [], [], [], 0
+    refx_inf = refx_fast = 0
     kinds: Counter = Counter()
     fails: list[str] = []
     for s in range(seed0, seed0 + runs):
@@ -79,6 +82,9 @@ def run_env(env: str, runs: int, method: str, seed0: int) -> dict:
             ref_x = time_optimal_arrival(scn, executed_path(run.trajectory))
             if math.isfinite(ref_x) and ref_x > 0:
                 ratios_x.append(run.arrival_time_s / ref_x)
+            else:
+                refx_inf += 1
+                refx_fast += max(run.speeds, default=0.0) > scn.robot.speed + 1e-9
         else:
             fails.append(f"seed {s}: {run.status} ({run.reason})")
     r = np.asarray(ratios)
@@ -89,7 +95,7 @@ def run_env(env: str, runs: int, method: str, seed0: int) -> dict:
         "ratio_med": float(np.median(r)) if len(r) else math.nan,
         "ratio_p95": float(np.percentile(r, 95)) if len(r) else math.nan,
         "ratio_min": float(r.min()) if len(r) else math.nan,
-        "ref_inf": ref_inf,
+        "ref_inf": ref_inf, "refx_inf": refx_inf, "refx_fast": refx_fast,
         "rx_med": float(np.median(rx)) if len(rx) else math.nan,
         "rx_p95": float(np.percentile(rx, 95)) if len(rx) else math.nan, "rx_n": len(rx),
         "dec_med": float(np.median(d)), "dec_p95": float(np.percentile(d, 95)),
@@ -131,7 +137,10 @@ def main(argv=None) -> int:
                            "blocked"))
               + f"; lowest arrival ratio {r['ratio_min']:.3f}"
               + (f"; no traversal of the global path exists in {r['ref_inf']} run(s) "
-                 "(an obstacle stops on it for good)" if r["ref_inf"] else ""))
+                 "(an obstacle stops on it for good)" if r["ref_inf"] else "")
+              + (f"; no traversal of the driven path at <= cruise speed exists in "
+                 f"{r['refx_inf']} run(s) ({r['refx_fast']} of them went faster than cruise "
+                 "somewhere)" if r["refx_inf"] else ""))
         for f in r["fails"][:10]:
             print(f"  {f}")
     return 0

@@ -479,6 +479,28 @@ def test_bad_flags_give_one_line(capsys, argv, what):
     assert len(err) == 1 and err[0].startswith("gwac: error:") and what in err[0]
 
 
+@pytest.mark.parametrize("argv, what", [
+    (["plan", "fig5", "--sede", "1"], "gwac: error: unrecognized arguments: --sede"),
+    (["plan", "fig5", "--seed", "x"], "gwac plan: error: argument --seed: invalid int value"),
+    (["simulate", "fig5", "--method", "dijkstra"], "gwac simulate: error: argument --method"),
+    (["simulate"], "gwac simulate: error: the following arguments are required: FILE"),
+    (["fly"], "gwac: error: argument COMMAND: invalid choice: 'fly'"),
+])
+def test_usage_errors_give_one_line(capsys, argv, what):
+    assert main(argv) == 2
+    cap = capsys.readouterr()
+    err = cap.err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(what) and "--help" in err[0]
+    assert cap.out == ""
+
+
+def test_help_and_version_exit_0(capsys):
+    assert main(["--version"]) == 0
+    assert capsys.readouterr().out.startswith("gwac ")
+    assert main(["simulate", "--help"]) == 0
+    assert "--sensing-period" in capsys.readouterr().out
+
+
 def test_plot_into_a_directory_is_one_line(tmp_path, capsys):
     target = tmp_path / "fig.png"
     target.mkdir()

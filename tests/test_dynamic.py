@@ -157,22 +157,57 @@ def test_accelerated_plan_is_checked_against_all_obstacles():
     assert fm.first_hit(both.knots)[2] < 0 or fm.first_hit(both.knots)[0] > both.until - 1e-9
 
 
+def _s_at(knots, t):
+    """Arc length of a schedule at time ``t`` (knots are monotone in time)."""
+    return float(np.interp(t, knots[:, 1], knots[:, 0]))
+
+
 def test_stopped_obstacle_wait_then_maneuver():
+    # the robot stands at its waiting place when it first sees the obstacle standing still
     ctx = _ctx()
-    route = Route([[30.0, 50.0], [95.0, 50.0]])
-    ob = Sensed(0, 0.0, np.array([50.0, 50.0]), np.array([0.0, 0.0]), SQ, stopped_since=0.0)
-    first = decide(ctx, 0.0, route, [ob])
-    assert first.kind == "wait" and first.until == pytest.approx(
-        first.knots[1, 1] + ctx.trap_wait)
-    # at the waiting place, after the trap wait: maneuver around it
-    s_w = first.knots[1, 0]
+    route = Route([[47.999, 50.0], [95.0, 50.0]])  # at the waiting place
+    ob = Sensed(0, 1.0, np.array([50.0, 50.0]), np.array([0.0, 0.0]), SQ, stopped_since=1.0)
+    first = decide(ctx, 1.0, route, [ob])
+    assert first.kind == "wait" and first.standing
+    # it waits the whole trap time, counted from when it saw the obstacle stopped
+    assert first.until == pytest.approx(1.0 + ctx.trap_wait)
+    wait_ev = [e for e in first.events if e["kind"] == "wait"][0]
+    assert wait_ev["duration"] == pytest.approx(ctx.trap_wait)
+    # decided again before the trap time is out: it keeps waiting, for the rest of it
+    mid = decide(ctx, 2.5, route, [ob])
+    assert mid.kind == "wait" and mid.until == pytest.approx(1.0 + ctx.trap_wait)
+    # after the trap wait: maneuver around it
     t = first.until
-    here = route.cut(s_w)
-    second = decide(ctx, t, here, [ob], standing_since=first.knots[1, 1])
+    second = decide(ctx, t, route, [ob])
     assert second.kind == "maneuver"
     assert second.route.rejoin is not None
     fm = forbidden_map(ctx, second.route, [ob], t)
     assert fm.first_hit(second.knots)[2] < 0
+
+
+def test_obstacle_stopped_long_ago_is_gone_round_without_waiting():
+    # the trap clock started when the robot first saw it standing, far away: by the time the
+    # clock runs out the robot is still on its way, and it turns off there without stopping
+    ctx = _ctx()
+    route = Route([[30.0, 50.0], [95.0, 50.0]])
+    ob = Sensed(0, 0.0, np.array([50.0, 50.0]), np.array([0.0, 0.0]), SQ, stopped_since=0.0)
+    first = decide(ctx, 0.0, route, [ob])
+    assert first.kind == "wait"
+    assert first.until == pytest.approx(ctx.trap_wait)  # decide again when the clock runs out
+    assert first.knots[-1, 1] > first.until  # still on its way to the waiting place then
+    assert not [e for e in first.events if e["kind"] == "wait"]  # no standing is planned
+    t = first.until
+    s_now = _s_at(first.knots, t)
+    assert 0 < s_now < first.knots[-1, 0]
+    second = decide(ctx, t, route.cut(s_now), [ob])
+    assert second.kind == "maneuver" and not second.standing
+    assert second.route.rejoin is not None
+    fm = forbidden_map(ctx, second.route, [ob], t)
+    assert fm.first_hit(second.knots)[2] < 0
+    # a trap clock started later (the stop seen later) means waiting at the place first
+    late = Sensed(0, 0.0, ob.q, ob.v, SQ, stopped_since=20.0)
+    d = decide(ctx, t, route.cut(s_now), [late])
+    assert d.kind == "wait" and d.until == pytest.approx(20.0 + ctx.trap_wait)
 
 
 def test_head_on_obstacle_is_not_waited_for():
@@ -193,8 +228,7 @@ def test_maneuver_detour_is_free_of_static_obstacles():
     route = Route([[30.0, 50.0], [95.0, 50.0]])
     ob = Sensed(0, 0.0, np.array([50.0, 51.5]), np.array([0.0, 0.0]), SQ, stopped_since=0.0)
     first = decide(ctx, 0.0, route, [ob])
-    s_w = first.knots[1, 0]
-    d = decide(ctx, first.until, route.cut(s_w), [ob], standing_since=first.knots[1, 1])
+    d = decide(ctx, first.until, route.cut(_s_at(first.knots, first.until)), [ob])
     assert d.kind == "maneuver"
     from gwac.geometry import enlarge_polygon, pack_polygons, segments_free
 
@@ -204,3 +238,29 @@ def test_maneuver_detour_is_free_of_static_obstacles():
     # the detour goes over the obstacle (enlarged: y up to 53.5) and rejoins the path later
     assert pts[:, 1].max() > 53.5
     assert d.route.rejoin[0] > 50.0 + 2.0
+
+
+def test_stretch_covered_for_good_by_a_second_obstacle_is_never_crossable():
+    # the crossing obstacle is met first; once it has passed, its stretch is still covered
+    # for good by a second obstacle standing on the path just beyond: no finite wait helps,
+    # and the trap is about the standing one
+    ctx = _ctx(max_speed=1.5)
+    route = Route([[30.0, 50.0], [95.0, 50.0]])
+    crossing = Sensed(0, 0.0, np.array([50.0, 38.0]), np.array([0.0, 1.0]), SQ)
+    parked = Sensed(1, 0.0, np.array([53.0, 50.0]), np.array([0.0, 0.0]), SQ,
+                    stopped_since=0.0)
+    fm = forbidden_map(ctx, route, [crossing, parked], 0.0)
+    t_hit, s_hit, k = fm.first_hit(np.array([[0.0, 0.0], [65.0, 65.0 / 1.5]]))
+    assert k == 0
+    s_in, s_out, _, t_leave = fm.stretch(0, s_hit)
+    s_w = s_in - ctx.backoff
+    t_arr = s_w / 1.5
+    assert fm.earliest_start(s_w, s_out, t_arr, 1.5) == (np.inf, 1)
+    # the crossing obstacle alone: a finite wait, until it has left the stretch
+    alone = forbidden_map(ctx, route, [crossing], 0.0)
+    s_in1, s_out1, _, t_leave1 = alone.stretch(0, s_hit)
+    t_w, k1 = alone.earliest_start(s_in1 - ctx.backoff, s_out1, t_arr, 1.5)
+    assert k1 == -1 and t_arr < t_w < t_leave1
+    d = decide(ctx, 0.0, route, [crossing, parked])
+    assert d.kind == "wait" and d.obstacle == 1
+    assert d.until == pytest.approx(ctx.trap_wait)  # the parked one's trap clock

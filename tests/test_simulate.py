@@ -91,17 +91,47 @@ def test_crossing_obstacle_accelerate_then_cruise():
 
 
 def test_trap_fig11_wait_then_detour():
-    # the obstacle reaches the path and stops there for good (paper Fig. 11)
-    scn = scene([{"shape": SQ, "start": [50, 30], "legs": [{"velocity": [0, 1.0],
-                                                              "duration": 20}]}])
+    # paper Fig. 11: the robot waits for a crossing obstacle, which stops on the path for
+    # good (at t = 30.95 s, first sensed stopped at t = 31.0 s): the robot waits 3 s more,
+    # then goes round it
+    scn = scene([{"shape": SQ, "start": [50, 19.05], "legs": [{"velocity": [0, 1.0],
+                                                                 "duration": 30.95}]}],
+                max_speed=1.5)
     run = simulate(scn)
     check_run(scn, run)
     assert run.status == "reached"
     ks = kinds(run)
     assert ks.index("wait") < ks.index("maneuver") < ks.index("rejoin")
-    assert run.waiting == [pytest.approx(scn.planner.dynamic.trap_wait, abs=1e-6)]
+    t_seen = 31.0  # the first sensing instant (period 0.1 s) after the stop
     man = [e for e in run.events if e["kind"] == "maneuver"][0]
+    assert man["t"] == pytest.approx(t_seen + scn.planner.dynamic.trap_wait, abs=1e-6)
     assert man["obstacle"] == 0 and len(man["path"]) >= 3
+    # the robot stood from its arrival at the waiting place to the maneuver, bar the short
+    # step forward when the obstacle stopped (its slack for unseen motion fell to zero)
+    tr = run.trajectory
+    arrive = tr[np.flatnonzero(np.isclose(tr[:, 1], 47.799))[0], 0]
+    step = 0.2 / scn.robot.speed
+    assert run.total_wait_s == pytest.approx(man["t"] - arrive - step, abs=1e-6)
+    assert run.total_wait_s > scn.planner.dynamic.trap_wait
+
+
+def test_obstacle_stopped_before_the_robot_comes_is_gone_round_without_stopping():
+    # it stops on the path at t = 20 s, seen by the robot then: the trap time is out at
+    # t = 23 s, before the robot reaches its waiting place, so it turns off on the way
+    scn = scene([{"shape": SQ, "start": [50, 30], "legs": [{"velocity": [0, 1.0],
+                                                              "duration": 20}]}])
+    run = simulate(scn)
+    check_run(scn, run)
+    assert run.status == "reached"
+    man = [e for e in run.events if e["kind"] == "maneuver"][0]
+    assert man["t"] == pytest.approx(20.0 + scn.planner.dynamic.trap_wait, abs=1e-6)
+    assert run.total_wait_s == 0.0
+    assert "wait" not in kinds(run)
+    # the detour starts where the robot was at that moment, at cruise speed from the start
+    tr = run.trajectory
+    at = tr[np.flatnonzero(np.isclose(tr[:, 0], man["t"]))[0], 1:]
+    assert at == pytest.approx([5 + 1.5 * man["t"], 50.0])
+    assert man["path"][0] == pytest.approx(list(at))
 
 
 def test_second_obstacle_threatens_the_waiting_place():

@@ -20,7 +20,9 @@ From there (paper Section III.B, steps 1-5):
    time is the earliest start time, at or after arrival, that is outside every forbidden
    start-time window of the cruise crossing of ``[s_w, s_out]`` (windows are the projections
    of the forbidden polygons along the cruise line: exact), and standing there must be safe;
-4. trapped (an obstacle stopped on the path and still there after ``trap_wait``, no safe
+4. trapped (an obstacle stopped on the path and still there ``trap_wait`` after the first
+   sensing that saw it standing -- the robot waits for what is left of that time, or turns off
+   on its way if it runs out before the robot gets to its waiting place --, no safe
    waiting place, or an obstacle that covers the path for good): maneuver around with a local
    Dijkstra over the surrounding static vertices and the obstacle's enlarged vertices, checked
    against static obstacles (:func:`gwac.geometry.segments_free`) and against the predicted
@@ -628,25 +630,30 @@ class ForbiddenMap:
         hit = (self.cnt >= 3) & (self.bb[:, 1] < t_until)
         return sorted({self.obstacles[int(k)] for k in self.obs_of[hit]})
 
-    def earliest_start(self, s_w: float, s_out: float, t_arr: float, v: float) -> float:
+    def earliest_start(self, s_w: float, s_out: float, t_arr: float,
+                       v: float) -> tuple[float, int]:
         """Earliest start time >= ``t_arr`` of a crossing of ``[s_w, s_out]`` at speed ``v``
-        outside every forbidden start window (``inf`` when it would be never)."""
+        outside every forbidden start window.
+
+        Returns ``(t, k)``: ``t`` is ``inf`` when it would be never, and then ``k`` is the
+        position in :attr:`obstacles` of the obstacle that covers the stretch for good (its
+        forbidden region lasts to the horizon); else ``k`` is -1."""
         if len(self.cnt) == 0 or s_out <= s_w:
-            return t_arr
+            return t_arr, -1
         win = _start_windows(self.polys, self.cnt, self.bb, float(s_w), float(s_out),
                              float(s_w), 1.0 / v, self.maxv)
-        ok = ~np.isnan(win[:, 0])
-        win = win[ok]
-        win = win[np.argsort(win[:, 0])]
+        ok = np.flatnonzero(~np.isnan(win[:, 0]))
+        ok = ok[np.argsort(win[ok, 0])]
         t = t_arr
-        for lo, hi in win:
+        for q in ok:
+            lo, hi = win[q]
             if lo >= t:
                 break
             if hi > t:
+                if self.bb[q, 3] >= self.t_hi - 1.0:  # a region lasting to the horizon
+                    return math.inf, int(self.obs_of[q])
                 t = hi
-        if t >= self.t_hi - 1.0:
-            return math.inf
-        return float(t)
+        return float(t), -1
 
 
 def _slack(ctx: DynamicContext, ob: Sensed, vref: float) -> float:
@@ -776,7 +783,7 @@ def _cruise_tail(knots: list[tuple[float, float]], L: float, v: float) -> np.nda
 
 
 def decide(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
-           standing_since: float | None = None, allow_maneuver: bool = True) -> Decision:
+           allow_maneuver: bool = True) -> Decision:
     """One W/A C decision at time ``t0`` for a robot at ``route.points[0]``.
 
     Parameters
@@ -788,8 +795,6 @@ def decide(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
         Remaining route (first point = robot position).
     known : list of Sensed
         The sensed obstacles (their predictions).
-    standing_since : float, optional
-        Time since which the robot has been standing at its position (for the trap wait).
     allow_maneuver : bool
         False inside a maneuver (its detour is planned with wait/accelerate only).
 
@@ -811,7 +816,6 @@ def decide(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
     s_in, s_out, t_a, t_b = fm.stretch(kh, sh)
     conflict = {"kind": "collision_predicted", "obstacle": j, "at": _pt(route.point_at(sh)),
                 "interval": [float(t_a), float(t_b) if t_b < fm.t_hi - 1 else math.inf]}
-    ob = known[kh]
     # 4. accelerate
     speeds = ctx.speeds()
     i_ok = _first_speed(speeds, float(s_out), float(Lr), float(t0), vc, fm.polys, fm.cnt,
@@ -828,6 +832,9 @@ def decide(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
     trapped_reason = ""
     stopped_trap = False
     threats: list[int] = []
+    found: list[bool] = []  # whether some detour exists geometrically
+    tried_far = False
+    around = kh  # the obstacle to go round when trapped
     candidates = []
     if s_in - ctx.backoff > 0.5 * ctx.backoff:  # else the robot is already there
         candidates.append(s_in - ctx.backoff)
@@ -838,19 +845,38 @@ def decide(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
             t1, _, k1 = fm.first_hit(np.array([[0.0, t0], [s_w, t_arr]]))
             if k1 >= 0:
                 continue
-        t_w = fm.earliest_start(s_w, s_out, t_arr, vc)
+        t_w, kb = fm.earliest_start(s_w, s_out, t_arr, vc)
         here = s_w == 0.0
         if math.isinf(t_w):
-            if not ob.stopped:
-                trapped_reason = f"obstacle {j} covers the path for good"
+            # the obstacle that covers the stretch for good (it may not be the first met)
+            around, blk = kb, known[kb]
+            jb = fm.obstacles[kb]
+            if not blk.stopped:
+                trapped_reason = f"obstacle {jb} covers the path for good"
                 continue
-            since = standing_since if (here and standing_since is not None) else t_arr
-            if here and t0 - since >= ctx.trap_wait - 1e-9:
-                trapped_reason = (f"obstacle {j} stopped on the path, still there after "
+            # the trap clock runs from the first sensing that saw it standing
+            t_trap = (blk.t if blk.stopped_since is None else blk.stopped_since) \
+                + ctx.trap_wait
+            if t0 >= t_trap - 1e-9:
+                trapped_reason = (f"obstacle {jb} stopped on the path, still there after "
                                   f"{ctx.trap_wait:g} s")
-                stopped_trap = True
-                break
-            t_stop = since + ctx.trap_wait
+                if here:
+                    stopped_trap = True
+                    break
+                if allow_maneuver and not tried_far:
+                    # trapped before the waiting place: go round it from here
+                    tried_far = True
+                    d = _maneuver(ctx, t0, route, known, kb, fm, found)
+                    if d is not None:
+                        d.events.insert(0, conflict)
+                        d.meets = sorted(set(d.meets) | set(meets))
+                        return d
+                # no detour from here yet: go to the waiting place and try again there
+                t_stop, until = t_arr + ctx.trap_wait, t_arr
+            else:
+                # wait there until the clock runs out (decide again then, on the way if the
+                # clock runs out first)
+                t_stop, until = max(t_arr, t_trap), t_trap
             knots = np.array([[0.0, t0], [s_w, t_arr], [s_w, t_stop]]) if s_w > 0 else \
                 np.array([[0.0, t0], [0.0, t_stop]])
             # the place must stay safe a while after the trap wait too, or there will be no
@@ -863,9 +889,12 @@ def decide(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
                 threats.append(k1)
                 continue
             at = route.point_at(s_w)
-            ev = {"kind": "wait", "obstacle": j, "duration": float(t_stop - t_arr), "at": _pt(at)}
-            return Decision("wait", route, knots, obstacle=j, speed=vc, until=t_stop,
-                            events=[conflict, ev], meets=meets, standing=here, wait_at=at)
+            evs = [conflict]
+            if t_stop > t_arr + 1e-9:
+                evs.append({"kind": "wait", "obstacle": jb, "duration": float(t_stop - t_arr),
+                            "at": _pt(at)})
+            return Decision("wait", route, knots, obstacle=jb, speed=vc, until=until,
+                            events=evs, meets=meets, standing=here, wait_at=at)
         t_w, k1 = _settle(fm, s_w, s_out, t0, t_arr, t_w, vc)
         if t_w is None:
             trapped_reason = f"no safe waiting place before obstacle {j}"
@@ -882,8 +911,7 @@ def decide(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
     # 5. trapped: maneuver
     if allow_maneuver:
         d = None
-        found: list[bool] = []  # whether some detour exists geometrically
-        for k in dict.fromkeys([kh, *threats]):
+        for k in dict.fromkeys([around, kh, *threats]):
             d = _maneuver(ctx, t0, route, known, k, fm, found)
             if d is not None:
                 break
@@ -935,7 +963,7 @@ def _settle(fm: ForbiddenMap, s_w, s_out, t0, t_arr, t_w, vc) -> tuple[float | N
             return t_w, -1
         if t1 < t_w - 1e-9:  # standing there (or getting there) is not safe
             return None, (k1 if t1 >= t_arr - 1e-9 else -1)
-        nxt = fm.earliest_start(s_w, s_out, t_w + 1e-6, vc)
+        nxt, _ = fm.earliest_start(s_w, s_out, t_w + 1e-6, vc)
         if math.isinf(nxt):
             return None, -1
         t_w = nxt + 1e-7
@@ -979,7 +1007,7 @@ def _maneuver(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
         path, rejoin = detour
         found.append(True)
         new = Route(path, rejoin=rejoin)
-        d = decide(ctx, t0, new, known, None, allow_maneuver=False)
+        d = decide(ctx, t0, new, known, allow_maneuver=False)
         if d.kind in ("blocked",) or (d.kind == "wait" and math.isinf(d.until)):
             continue
         if d.kind == "wait" and d.reason:

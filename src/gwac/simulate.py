@@ -236,8 +236,10 @@ class _World:
                 if k not in self.in_view:
                     events.append({"kind": "detect", "obstacle": k})
                 if kn is None or np.any(v != kn.v) or k not in self.in_view:
-                    stopped = (kn.stopped_since if (kn is not None and kn.stopped
-                                                    and not np.any(v)) else t)
+                    # seen standing still since: kept while it stands at the same place
+                    same = (kn is not None and kn.stopped and not np.any(v)
+                            and np.array_equal(pos[0], kn.q))
+                    stopped = kn.stopped_since if same else t
                     self.known[k] = Sensed(k, t, pos[0].copy(), v, self.shapes[k],
                                            stopped_since=stopped if not np.any(v) else None)
                 self.in_view.add(k)
@@ -357,10 +359,10 @@ class _Sim:
         e.update(ev)
         self.events.append(e)
 
-    def _decide(self, t: float, route: Route, standing_since) -> Decision:
+    def _decide(self, t: float, route: Route) -> Decision:
         known = [self.world.known[k] for k in sorted(self.world.known)]
         c0 = time.perf_counter()
-        d = decide(self.ctx, t, route, known, standing_since)
+        d = decide(self.ctx, t, route, known)
         self.dtimes.append(time.perf_counter() - c0)
         for k in d.meets:
             if k not in self.wait:
@@ -380,15 +382,6 @@ class _Sim:
             self.last_sig = sig
             self.last_kind = d.kind
         return d
-
-    def _standing_since(self) -> float | None:
-        tr = self.traj
-        if len(tr) < 2 or tr[-1][1:] != tr[-2][1:]:
-            return None
-        i = len(tr) - 1
-        while i > 0 and tr[i - 1][1:] == tr[-1][1:]:
-            i -= 1
-        return tr[i][0]
 
     def _advance(self, rows: np.ndarray, t_from: float, t_to: float, obstacle) -> None:
         """Append the executed rows in (t_from, t_to], and book standing time."""
@@ -414,7 +407,7 @@ class _Sim:
         pos = route.points[0]
         for e in self.world.sense(0.0, pos):
             self._log(0.0, e)
-        d = self._decide(t, route, None)
+        d = self._decide(t, route)
         pending_rejoin = None
         if route.length <= 1e-9:  # already at the goal
             self._log(t, {"kind": "reached"})
@@ -467,7 +460,7 @@ class _Sim:
             if news:
                 for e in self.world.sense(t, pos):
                     self._log(t, e)
-            d = self._decide(t, route, self._standing_since())
+            d = self._decide(t, route)
         else:  # pragma: no cover - safety net
             status, reason = "timeout", "too many events"
         return self._result(status, reason, wall0)
