@@ -105,6 +105,10 @@ def run_env(env: str, runs: int, method: str, seed0: int) -> dict:
     }
 
 
+def _f(x: float) -> str:
+    return "-" if math.isnan(x) else f"{x:.3f}"
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=200,
@@ -124,8 +128,8 @@ def main(argv=None) -> int:
     for r in rows:
         print(f"| {r['env']} | {r['runs']} | {100 * r['ok'] / r['runs']:.1f} % "
               f"| {100 * r['reached'] / r['runs']:.1f} % "
-              f"| {r['ratio_med']:.3f}, {r['ratio_p95']:.3f}; {r['reached'] - r['ref_inf']} "
-              f"| {r['rx_med']:.3f}, {r['rx_p95']:.3f}; {r['rx_n']} "
+              f"| {_f(r['ratio_med'])}, {_f(r['ratio_p95'])}; {r['reached'] - r['ref_inf']} "
+              f"| {_f(r['rx_med'])}, {_f(r['rx_p95'])}; {r['rx_n']} "
               f"| {r['dec_med']:.3f}, {r['dec_p95']:.3f}; {r['dec_n']} "
               f"| {r['loop_med']:.3f}, {r['sim_med']:.3f} |")
     print()
@@ -135,7 +139,7 @@ def main(argv=None) -> int:
               + ", ".join(f"{name} {k[name] / r['runs']:.2f}" for name in
                           ("detect", "collision_predicted", "accelerate", "wait", "maneuver",
                            "blocked"))
-              + f"; lowest arrival ratio {r['ratio_min']:.3f}"
+              + f"; lowest arrival ratio {_f(r['ratio_min'])}"
               + (f"; no traversal of the global path exists in {r['ref_inf']} run(s) "
                  "(an obstacle stops on it for good)" if r["ref_inf"] else "")
               + (f"; no traversal of the driven path at <= cruise speed exists in "
