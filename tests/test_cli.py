@@ -352,14 +352,30 @@ def test_schema_is_json_schema_of_the_models(capsys):
     assert defs["Robot"]["properties"]["speed"]["exclusiveMinimum"] == 0
 
 
-def test_schema_validates_good_and_rejects_bad_when_jsonschema_installed():
-    jsonschema = pytest.importorskip("jsonschema")
-    from gwac.scenario import scenario_json_schema
+@pytest.mark.parametrize("bad", [
+    {**GOOD, "margn": 1},
+    {**GOOD, "margin": -1.0},
+    {**GOOD, "version": 2},
+    {**GOOD, "enlarge": "circle"},
+    {**GOOD, "robot": {**GOOD["robot"], "speed": 0}},
+    {**GOOD, "dynamic_obstacles": [{"shape": [[0, 0], [1, 0], [0, 1]], "legs": []}]},
+    {**GOOD, "planner": {"dynamic": {"trap_wait": 0}}},
+    {k: v for k, v in GOOD.items() if k != "robot"},
+])
+def test_schema_validates_good_and_rejects_bad_when_jsonschema_installed(bad):
+    jsonschema = pytest.importorskip("jsonschema")  # in the dev extra, so CI runs this
+    from gwac.scenario import scenario_from_dict, scenario_json_schema
 
     schema = scenario_json_schema()
     jsonschema.validate(GOOD, schema)
+    for name in ("env1", "env2", "fig5"):  # the built-in scenes, as their files hold them
+        raw = yaml.safe_load((Path(__file__).parents[1] / "src" / "gwac" / "data"
+                              / f"{name}.yaml").read_text())
+        jsonschema.validate(raw, schema)
     with pytest.raises(jsonschema.ValidationError):
-        jsonschema.validate({**GOOD, "margn": 1}, schema)
+        jsonschema.validate(bad, schema)
+    with pytest.raises(ValueError):  # and the loader refuses it too
+        scenario_from_dict(bad)
 
 
 # --------------------------------------------------------------------------------------
