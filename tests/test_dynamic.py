@@ -255,12 +255,57 @@ def test_stretch_covered_for_good_by_a_second_obstacle_is_never_crossable():
     s_in, s_out, _, t_leave = fm.stretch(0, s_hit)
     s_w = s_in - ctx.backoff
     t_arr = s_w / 1.5
-    assert fm.earliest_start(s_w, s_out, t_arr, 1.5) == (np.inf, 1)
+    assert fm.earliest_start(s_w, s_out, t_arr, 1.5) == (np.inf, [1])
     # the crossing obstacle alone: a finite wait, until it has left the stretch
     alone = forbidden_map(ctx, route, [crossing], 0.0)
     s_in1, s_out1, _, t_leave1 = alone.stretch(0, s_hit)
     t_w, k1 = alone.earliest_start(s_in1 - ctx.backoff, s_out1, t_arr, 1.5)
-    assert k1 == -1 and t_arr < t_w < t_leave1
+    assert k1 == [] and t_arr < t_w < t_leave1
     d = decide(ctx, 0.0, route, [crossing, parked])
     assert d.kind == "wait" and d.obstacle == 1
     assert d.until == pytest.approx(ctx.trap_wait)  # the parked one's trap clock
+
+
+def test_lasting_means_over_the_stretch_not_anywhere_on_the_segment():
+    # a second obstacle creeps away along the path ahead: it stays on the route segment to
+    # the horizon, but leaves the crossing obstacle's stretch, which is free again later
+    ctx = _ctx(max_speed=1.5)
+    ctx.horizon = 610.0  # as the simulator sets it
+    route = Route([[30.0, 50.0], [95.0, 50.0]])
+    crossing = Sensed(0, 0.0, np.array([50.0, 38.0]), np.array([0.0, 1.0]), SQ)
+    creeper = Sensed(1, 0.0, np.array([53.0, 50.0]), np.array([0.05, 0.0]), SQ)
+    fm = forbidden_map(ctx, route, [crossing, creeper], 0.0)
+    _, s_hit, k = fm.first_hit(np.array([[0.0, 0.0], [65.0, 65.0 / 1.5]]))
+    s_in, s_out, _, _ = fm.stretch(k, s_hit)
+    s_w = s_in - ctx.backoff
+    t_arr = s_w / 1.5
+    t_w, ks = fm.earliest_start(s_w, s_out, t_arr, 1.5)
+    assert ks == [] and np.isfinite(t_w)
+    # exact: crossing then is safe, a little earlier is not
+    cross = np.array([[s_w, t_w], [s_out, t_w + (s_out - s_w) / 1.5]])
+    assert fm.first_hit(cross)[2] < 0
+    assert fm.first_hit(cross - [0.0, 0.05])[2] >= 0
+    d = decide(ctx, 0.0, route, [crossing, creeper])
+    assert d.kind == "wait" and d.obstacle == 0
+
+
+@pytest.mark.parametrize("order", [(0, 1), (1, 0)])
+def test_two_standing_obstacles_the_older_trap_counts(order):
+    # A has stood on the path since t = 0; B has just stopped right behind it (t = 10): the
+    # path is blocked for good by A, whose trap time is long out, whatever the listing order
+    ctx = _ctx()
+    a = Sensed(0, 0.0, np.array([50.0, 50.0]), np.zeros(2), SQ, stopped_since=0.0)
+    b = Sensed(1, 10.0, np.array([51.5, 50.0]), np.zeros(2), SQ, stopped_since=10.0)
+    known = [(a, b)[i] for i in order]
+    for start in (47.999, 40.0):  # at its waiting place, and on its way there
+        route = Route([[start, 50.0], [95.0, 50.0]])
+        d = decide(ctx, 10.0, route, known)
+        assert d.kind == "maneuver" and d.obstacle == 0
+        fm = forbidden_map(ctx, d.route, known, 10.0)
+        assert fm.first_hit(d.knots)[2] < 0
+    # before A's trap time is out, the robot waits for A's clock, not B's
+    early = decide(ctx, 1.0, Route([[47.999, 50.0], [95.0, 50.0]]),
+                   [(Sensed(0, 0.0, a.q, a.v, SQ, stopped_since=0.0),
+                     Sensed(1, 1.0, b.q, b.v, SQ, stopped_since=1.0))[i] for i in order])
+    assert early.kind == "wait" and early.obstacle == 0
+    assert early.until == pytest.approx(ctx.trap_wait)

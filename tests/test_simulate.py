@@ -134,6 +134,21 @@ def test_obstacle_stopped_before_the_robot_comes_is_gone_round_without_stopping(
     assert man["path"][0] == pytest.approx(list(at))
 
 
+def test_two_obstacles_standing_side_by_side_are_gone_round_as_one_wall():
+    # they stop across the path at t = 20 s, touching (enlarged: y from 44.6 to 52.5): a
+    # detour round the first alone (below, the shorter way) runs into the second
+    dyn = [{"shape": SQ, "start": [50, 70.5], "legs": [{"velocity": [0, -1.0], "duration": 20}]},
+           {"shape": SQ, "start": [50, 26.6], "legs": [{"velocity": [0, 1.0], "duration": 20}]}]
+    scn = scene(dyn, max_speed=1.5)
+    run = simulate(scn)
+    check_run(scn, run)
+    assert run.status == "reached"
+    man = [e for e in run.events if e["kind"] == "maneuver"]
+    assert len(man) == 1 and man[0]["t"] == pytest.approx(23.0, abs=1e-6)
+    assert max(p[1] for p in man[0]["path"]) > 52.5  # over the top of the wall
+    assert run.total_wait_s == 0.0
+
+
 def test_second_obstacle_threatens_the_waiting_place():
     dyn = [{"shape": SQ, "start": [50, 20], "legs": [{"velocity": [0, 1.0], "duration": 100}]},
            # appears while the robot waits, heading straight for its waiting place

@@ -352,9 +352,10 @@ def _first_speed(speeds, s_out, Lr, t0, vc, polys, cnt, bb, obs_of, tol):
 @njit(cache=True)
 def _start_windows(polys, cnt, bb, s_lo, s_hi, s_w, inv_v, maxv):
     """For every polygon, the open window of start times t_w for which the line
-    t = t_w + (s - s_w) * inv_v, s in [s_lo, s_hi], enters it (nan when never)."""
+    t = t_w + (s - s_w) * inv_v, s in [s_lo, s_hi], enters it (nan when never), and the
+    latest time of the polygon's part over [s_lo, s_hi] (third column)."""
     npoly = cnt.shape[0]
-    out = np.full((npoly, 2), np.nan)
+    out = np.full((npoly, 3), np.nan)
     b1 = np.empty((maxv + 4, 2))
     b2 = np.empty((maxv + 4, 2))
     for q in range(npoly):
@@ -372,13 +373,16 @@ def _start_windows(polys, cnt, bb, s_lo, s_hi, s_w, inv_v, maxv):
             continue
         lo = np.inf
         hi = -np.inf
+        top = -np.inf
         for v in range(n):
             tau = b1[v, 1] - (b1[v, 0] - s_w) * inv_v
             lo = min(lo, tau)
             hi = max(hi, tau)
+            top = max(top, b1[v, 1])
         if hi - lo > 1e-9:
             out[q, 0] = lo
             out[q, 1] = hi
+            out[q, 2] = top
     return out
 
 
@@ -631,29 +635,32 @@ class ForbiddenMap:
         return sorted({self.obstacles[int(k)] for k in self.obs_of[hit]})
 
     def earliest_start(self, s_w: float, s_out: float, t_arr: float,
-                       v: float) -> tuple[float, int]:
+                       v: float) -> tuple[float, list[int]]:
         """Earliest start time >= ``t_arr`` of a crossing of ``[s_w, s_out]`` at speed ``v``
         outside every forbidden start window.
 
-        Returns ``(t, k)``: ``t`` is ``inf`` when it would be never, and then ``k`` is the
-        position in :attr:`obstacles` of the obstacle that covers the stretch for good (its
-        forbidden region lasts to the horizon); else ``k`` is -1."""
+        Returns ``(t, ks)``: ``t`` is ``inf`` when it would be never, and then ``ks`` lists
+        the positions in :attr:`obstacles` of the obstacles that cover the stretch for good
+        (their forbidden region over the stretch lasts to the horizon), in the order they
+        get there; else ``ks`` is empty."""
         if len(self.cnt) == 0 or s_out <= s_w:
-            return t_arr, -1
+            return t_arr, []
         win = _start_windows(self.polys, self.cnt, self.bb, float(s_w), float(s_out),
                              float(s_w), 1.0 / v, self.maxv)
         ok = np.flatnonzero(~np.isnan(win[:, 0]))
-        ok = ok[np.argsort(win[ok, 0])]
+        ok = ok[np.argsort(win[ok, 0], kind="stable")]
+        lasting = win[ok, 2] >= self.t_hi - 1.0  # regions lasting to the horizon
         t = t_arr
-        for q in ok:
-            lo, hi = win[q]
+        for q, last in zip(ok, lasting, strict=True):
+            lo, hi = win[q, 0], win[q, 1]
             if lo >= t:
                 break
             if hi > t:
-                if self.bb[q, 3] >= self.t_hi - 1.0:  # a region lasting to the horizon
-                    return math.inf, int(self.obs_of[q])
+                if last:
+                    ks = dict.fromkeys(int(self.obs_of[r]) for r in ok[lasting])
+                    return math.inf, list(ks)
                 t = hi
-        return float(t), -1
+        return float(t), []
 
 
 def _slack(ctx: DynamicContext, ob: Sensed, vref: float) -> float:
@@ -835,6 +842,13 @@ def decide(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
     found: list[bool] = []  # whether some detour exists geometrically
     tried_far = False
     around = kh  # the obstacle to go round when trapped
+
+    def trap_time(k: int) -> float:
+        """When obstacle position ``k`` has stood ``trap_wait``, counted from the first
+        sensing that saw it standing."""
+        b = known[k]
+        return (b.t if b.stopped_since is None else b.stopped_since) + ctx.trap_wait
+
     candidates = []
     if s_in - ctx.backoff > 0.5 * ctx.backoff:  # else the robot is already there
         candidates.append(s_in - ctx.backoff)
@@ -845,18 +859,19 @@ def decide(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
             t1, _, k1 = fm.first_hit(np.array([[0.0, t0], [s_w, t_arr]]))
             if k1 >= 0:
                 continue
-        t_w, kb = fm.earliest_start(s_w, s_out, t_arr, vc)
+        t_w, ks = fm.earliest_start(s_w, s_out, t_arr, vc)
         here = s_w == 0.0
         if math.isinf(t_w):
-            # the obstacle that covers the stretch for good (it may not be the first met)
-            around, blk = kb, known[kb]
-            jb = fm.obstacles[kb]
-            if not blk.stopped:
-                trapped_reason = f"obstacle {jb} covers the path for good"
+            # the obstacles that cover the stretch for good (not only the first met)
+            moving = [k for k in ks if not known[k].stopped]
+            if moving:
+                around = moving[0]
+                trapped_reason = f"obstacle {fm.obstacles[around]} covers the path for good"
                 continue
-            # the trap clock runs from the first sensing that saw it standing
-            t_trap = (blk.t if blk.stopped_since is None else blk.stopped_since) \
-                + ctx.trap_wait
+            # the one whose trap clock runs out first is the trap (on a tie, the one met first)
+            around = min(ks, key=lambda k: (trap_time(k), k != kh))
+            t_trap = trap_time(around)
+            jb = fm.obstacles[around]
             if t0 >= t_trap - 1e-9:
                 trapped_reason = (f"obstacle {jb} stopped on the path, still there after "
                                   f"{ctx.trap_wait:g} s")
@@ -866,7 +881,7 @@ def decide(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
                 if allow_maneuver and not tried_far:
                     # trapped before the waiting place: go round it from here
                     tried_far = True
-                    d = _maneuver(ctx, t0, route, known, kb, fm, found)
+                    d = _maneuver(ctx, t0, route, known, around, fm, found)
                     if d is not None:
                         d.events.insert(0, conflict)
                         d.meets = sorted(set(d.meets) | set(meets))
@@ -998,10 +1013,23 @@ def _maneuver(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
             shapes.append(convex_hull(np.vstack([hull + here, hull + ob.position(t0 + h)])))
     xmin, ymin, xmax, ymax = ctx.world
     radius = 2.0 * max(np.ptp(hull[:, 0]), np.ptp(hull[:, 1])) + 4.0 * ctx.margin + 20.0
+    # other obstacles standing still nearby are obstacles of the local graph too (two of them
+    # side by side make one wall), unless the robot is already in one's enlarged shape
+    others = []
+    for k, b in enumerate(known):
+        if k == kh or not b.stopped:
+            continue
+        poly = fm.hull(k) + b.position(t0)
+        c = poly.mean(axis=0)
+        reach = radius + float(np.max(np.hypot(*(poly - c).T)))
+        if (math.dist(c, pos) <= reach or math.dist(c, here) <= reach) and \
+                not _inside(pos, poly, ctx.tol):
+            others.append(poly)
     for shape in shapes:
         if _inside(pos, shape, ctx.tol):
             continue
-        detour = _local_dijkstra(ctx, pos, route, shape, radius, xmin, ymin, xmax, ymax)
+        detour = _local_dijkstra(ctx, pos, route, [shape, *others], radius, xmin, ymin, xmax,
+                                 ymax)
         if detour is None:
             continue
         path, rejoin = detour
@@ -1022,12 +1050,13 @@ def _maneuver(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
     return None
 
 
-def _local_dijkstra(ctx, pos, route: Route, shape, radius, xmin, ymin, xmax, ymax):
-    """Shortest detour from ``pos`` around ``shape`` to a later route vertex, or None."""
+def _local_dijkstra(ctx, pos, route: Route, shapes, radius, xmin, ymin, xmax, ymax):
+    """Shortest detour from ``pos`` around the convex ``shapes`` (the first one the obstacle
+    to go round) to a later route vertex, or None."""
     tol = ctx.tol
-    ring = _push_out(shape, ctx.backoff)
+    ring = np.vstack([_push_out(p, ctx.backoff) for p in shapes])
     sn = ctx.static_nodes
-    centre = shape.mean(axis=0)
+    centre = shapes[0].mean(axis=0)
     if len(sn):
         close = (np.hypot(*(sn - pos).T) <= radius) | (np.hypot(*(sn - centre).T) <= radius)
         near = sn[close]
@@ -1037,9 +1066,9 @@ def _local_dijkstra(ctx, pos, route: Route, shape, radius, xmin, ymin, xmax, yma
     inw = (cand[:, 0] >= xmin) & (cand[:, 0] <= xmax) & (cand[:, 1] >= ymin) & \
         (cand[:, 1] <= ymax)
     cand = cand[inw]
-    ob_packed = pack_polygons([shape])
+    ob_packed = pack_polygons(shapes)
     if len(cand):
-        bad = points_strictly_inside(cand, ob_packed, tol)[:, 0]
+        bad = points_strictly_inside(cand, ob_packed, tol).any(axis=1)
         if ctx.static_packed.count:
             bad |= points_strictly_inside(cand, ctx.static_packed, tol).any(axis=1)
         cand = cand[~bad]
@@ -1051,7 +1080,7 @@ def _local_dijkstra(ctx, pos, route: Route, shape, radius, xmin, ymin, xmax, yma
     clear = True
     for i in range(nseg - 1, -1, -1):
         # vertex rv[i] is valid when all segments after it are free (segment i+1 onward)
-        ok_after[i] = clear and not points_strictly_inside(rv[i:i + 1], ob_packed, tol)[0, 0]
+        ok_after[i] = clear and not points_strictly_inside(rv[i:i + 1], ob_packed, tol).any()
         clear = clear and bool(seg_free[i])
     remaining = route.length - route.S[1:]
     nodes = np.vstack([pos[None, :], cand, rv])
