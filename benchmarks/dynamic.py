@@ -62,9 +62,10 @@ def run_env(env: str, runs: int, method: str, seed0: int) -> dict:
     fails: list[str] = []
     for s in range(seed0, seed0 + runs):
         scn = generate_scene(env, seed=s)
-        pr = plan(scn, method, seed=s, graph=build_visibility(scn))
+        graph = build_visibility(scn)
+        pr = plan(scn, method, seed=s, graph=graph)
         c0 = time.perf_counter()
-        run = simulate(scn, seed=s, plan_result=pr)
+        run = simulate(scn, seed=s, plan_result=pr, graph=graph)
         sim_s.append(time.perf_counter() - c0)
         loop_s.append(run.wall_time_s)
         dtimes.extend(run.decision_times_s)

@@ -94,7 +94,7 @@ def main(argv=None) -> None:
           "| target |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
-        fin = [q for q in r["ratios"]]
+        fin = r["ratios"]
         pv = r["path_vertices"] or [0]
         p = PAPER[r["env"]]
         tq, tt = TARGET[r["env"]]

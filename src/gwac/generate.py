@@ -19,17 +19,17 @@ from .scenario import Scenario, scenario_from_dict
 __all__ = ["random_polygon", "random_static_scene", "generate_scene", "LIKE"]
 
 #: Parameters of the paper-like environments (Table I): obstacles, moving obstacles,
-#: world side (m), enlargement mode, shapes, robot; ``radius`` (m) of the static obstacles,
+#: world side (m), enlargement mode, robot; ``radius`` (m) of the static obstacles,
 #: ``band`` (share of the side: spread around the start-goal line), ``gap`` (m, least
 #: distance between enlarged obstacles), ``path_vertices`` (wanted intermediate vertices of
 #: the shortest path), ``moving_size`` (m) and ``moving_speed`` (m/s) of moving obstacles.
 LIKE = {
-    "env1": {"obstacles": 8, "moving": 8, "side": 100.0, "enlarge": "bbox", "shapes": "convex",
+    "env1": {"obstacles": 8, "moving": 8, "side": 100.0, "enlarge": "bbox",
              "margin": 1.5, "speed": 1.5, "max_speed": 5.0, "sensor_range": 20.0,
              "radius": (7.0, 12.0), "band": 0.14, "gap": 1.0, "path_vertices": (2, 4),
              "moving_size": (1.2, 2.2), "moving_speed": (0.5, 1.5)},
     "env2": {"obstacles": 20, "moving": 7, "side": 300.0, "enlarge": "offset",
-             "shapes": "convex", "margin": 3.0, "speed": 1.5, "max_speed": 5.0,
+             "margin": 3.0, "speed": 1.5, "max_speed": 5.0,
              "sensor_range": 30.0,
              "radius": (15.0, 30.0), "band": 0.16, "gap": 2.0, "path_vertices": (4, 10),
              "moving_size": (2.5, 4.5), "moving_speed": (0.5, 2.0)},
@@ -61,9 +61,9 @@ def random_polygon(rng: np.random.Generator, center, radius: float, kind: str = 
     return np.round(coords, 3).tolist()
 
 
-def _grid_obstacles(rng, n, side, margin, shapes, keep_free, cells_per_side=None):
+def _grid_obstacles(rng, n, side, margin, shapes, keep_free):
     """Place ``n`` obstacles in distinct cells of a jittered grid over [0, side]^2."""
-    m = cells_per_side or max(2, math.ceil(math.sqrt(n * 1.6)))
+    m = max(2, math.ceil(math.sqrt(n * 1.6)))
     cell = side / m
     centers = [((i + 0.5) * cell, (j + 0.5) * cell) for j in range(m) for i in range(m)]
     usable = [c for c in centers
@@ -157,6 +157,7 @@ def _static_obstacles(rng, n, side, p, start, goal):
     ks = _vertex_counts(rng, n)
     placed: list = []
     polys: list[list[list[float]]] = []
+    enls = []
     pa, pb = Point(start), Point(goal)
     clear = p["margin"] + p["gap"] + 1.0
     r_lo, r_hi = p["radius"]
@@ -179,10 +180,11 @@ def _static_obstacles(rng, n, side, p, start, goal):
                 continue
             placed.append(shp)
             polys.append(poly)
+            enls.append(enl)
             break
         else:
             raise ValueError(f"cannot place {n} obstacles in a {side:g} m square world")
-    return polys
+    return polys, enls, placed
 
 
 def generate_scene(like: str = "env1", n_obstacles: int | None = None,
@@ -229,7 +231,7 @@ def generate_scene(like: str = "env1", n_obstacles: int | None = None,
     if like not in LIKE:
         raise ValueError(f"unknown kind {like!r} (choose from {', '.join(LIKE)})")
     from .plan import plan_exact
-    from .visibility import build_visibility
+    from .visibility import build_visibility_from
 
     p = LIKE[like]
     n = p["obstacles"] if n_obstacles is None else int(n_obstacles)
@@ -245,7 +247,7 @@ def generate_scene(like: str = "env1", n_obstacles: int | None = None,
     hi = max(lo, math.ceil(p["path_vertices"][1] * grow))
     best = None
     for _ in range(40):
-        polys = _static_obstacles(rng, n, side, p, start, goal)
+        polys, enls, placed = _static_obstacles(rng, n, side, p, start, goal)
         data = {
             "version": 1, "name": f"{like}-like seed {seed}",
             "world": [0.0, 0.0, side, side], "margin": p["margin"], "enlarge": p["enlarge"],
@@ -254,23 +256,23 @@ def generate_scene(like: str = "env1", n_obstacles: int | None = None,
             "static_obstacles": polys,
             "planner": {"seed": int(seed)},
         }
-        res = plan_exact(build_visibility(scenario_from_dict(data)))
+        res = plan_exact(build_visibility_from(enls, start, goal, (0.0, 0.0, side, side)))
         if not res.ok:
             continue
         inner = len(res.vertices) - 2
         miss = max(lo - inner, inner - hi, 0)
         if best is None or miss < best[0]:
-            best = (miss, data, res)
+            best = (miss, data, res, placed)
         if miss == 0:
             break
     if best is None:
         raise ValueError(f"no connected scene found for like={like!r}, seed={seed}")
-    _, data, res = best
+    _, data, res, placed = best
     m = p["moving"] if n_moving is None else int(n_moving)
     if m < 0:
         raise ValueError(f"the number of moving obstacles must be >= 0 (got {m})")
     if m:
-        data["dynamic_obstacles"] = _moving_obstacles(rng, data, m, like, res.path)
+        data["dynamic_obstacles"] = _moving_obstacles(rng, data, m, like, res.path, placed)
     return scenario_from_dict(data)
 
 
@@ -291,7 +293,7 @@ def _time_in_world(pos, vel, shape, world) -> float:
     return max(t, 0.0)
 
 
-def _moving_obstacles(rng, data, m, like, path):
+def _moving_obstacles(rng, data, m, like, path, placed):
     """Moving obstacles timed to cross the planned ``path`` near when the robot gets there.
 
     The robot is assumed to follow ``path`` at cruise speed. Each obstacle gets a crossing
@@ -312,22 +314,19 @@ def _moving_obstacles(rng, data, m, like, path):
     from shapely.ops import unary_union
     from shapely.prepared import prep
 
-    from .geometry import enlarge_all
-
-    scn = scenario_from_dict(data)
     p = LIKE[like]
-    world = scn.world
-    margin = scn.margin
-    cruise = scn.robot.speed
+    world = data["world"]
+    margin = data["margin"]
+    cruise = data["robot"]["speed"]
     path = np.asarray(path, float)
     seg = np.diff(path, axis=0)
     seg_len = np.hypot(*seg.T)
     cum = np.concatenate([[0.0], np.cumsum(seg_len)])
     total = float(cum[-1])
-    enlarged = unary_union([SPolygon(e) for e in enlarge_all(scn)])
-    raw = prep(unary_union([SPolygon(q) for q in scn.static_obstacles]))
+    enlarged = unary_union(placed)
+    raw = prep(unary_union([SPolygon(q) for q in data["static_obstacles"]]))
     path_line = LineString(path)
-    robot_start, robot_goal = Point(scn.robot.start), Point(scn.robot.goal)
+    robot_start, robot_goal = Point(data["robot"]["start"]), Point(data["robot"]["goal"])
     ctx = {"world": world, "margin": margin, "cruise": cruise, "path": path, "seg": seg,
            "seg_len": seg_len, "cum": cum, "total": total, "enlarged": enlarged, "raw": raw,
            "path_line": path_line, "robot_start": robot_start, "robot_goal": robot_goal,
@@ -407,15 +406,12 @@ def _place_all(rng, ctx, kinds, common):
                 legs = [(dvec * v, t_arrive)]
             else:
                 t_c = t_robot + rng.uniform(-3.0, 3.0)
-                if like == "env1":
-                    appear = 0.0
-                    before = v * t_c
+                if like == "env1":          # no "back" kind in env1
+                    appear, before, over = 0.0, v * t_c, 0.0
                 else:
-                    before = rng.uniform(0.6, 1.5) * sensor
-                over = rng.uniform(0.25, 0.5) * sensor if kind == "back" else 0.0
-                lead = (before + 2 * over) / v
-                appear = max(t_c - lead, 0.0) if like != "env1" else 0.0
-                if like != "env1":
+                    lead = rng.uniform(0.6, 1.5) * sensor
+                    over = rng.uniform(0.25, 0.5) * sensor if kind == "back" else 0.0
+                    appear = max(t_c - (lead + 2 * over) / v, 0.0)
                     before = v * (t_c - appear) - 2 * over
                 if before < size + margin + 1.0:
                     continue

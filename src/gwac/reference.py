@@ -134,6 +134,14 @@ def _enlarged_hull(shape: tuple, margin: float, mode: str) -> np.ndarray:
     return E
 
 
+@lru_cache(maxsize=1024)
+def _hull_halfplanes(shape, margin, mode):
+    """The half-planes of :func:`_enlarged_hull` (cached, read-only)."""
+    h = _halfplanes(_enlarged_hull(shape, margin, mode))
+    h.setflags(write=False)
+    return h
+
+
 def _halfplanes(E: np.ndarray) -> np.ndarray:
     """Outward unit normals and offsets ``(nx, ny, c)`` of a CCW convex polygon: the open
     interior is ``n . x < c`` for every row."""
@@ -294,7 +302,8 @@ def forbidden_regions(scn, path):
     O = len(tracks)
     Es = [_enlarged_hull(_key(o.shape), float(scn.margin), scn.enlarge)
           for o in scn.dynamic_obstacles]
-    hps = [_halfplanes(E) for E in Es]
+    hps = [_hull_halfplanes(_key(o.shape), float(scn.margin), scn.enlarge)
+           for o in scn.dynamic_obstacles]
     K = max(len(h) for h in hps)
     J = max(len(tr.t0) for tr in tracks)
     HP = np.zeros((O, K, 3))
