@@ -46,7 +46,13 @@ from numba import njit
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from .geometry import enlarge_polygon, pack_polygons, points_strictly_inside, segments_free
+from .geometry import (
+    enlarge_polygon,
+    obstacles_containing,
+    pack_polygons,
+    points_strictly_inside,
+    segments_free,
+)
 
 __all__ = [
     "Sensed",
@@ -291,7 +297,7 @@ def _seg_poly(s0, t0, s1, t1, poly, n, tol):
 
 
 @njit(cache=True)
-def _first_hit(ks, kt, polys, cnt, bb, obs_of, active, tol):
+def _first_hit(ks, kt, polys, cnt, bb, obs_of, tol):
     """Earliest entry of the schedule polyline (ks, kt) into a forbidden polygon.
 
     Returns (t, s, obstacle) with obstacle -1 when the schedule is safe.
@@ -308,7 +314,7 @@ def _first_hit(ks, kt, polys, cnt, bb, obs_of, active, tol):
         smin = min(s0, s1)
         smax = max(s0, s1)
         for q in range(npoly):
-            if cnt[q] < 3 or not active[obs_of[q]]:
+            if cnt[q] < 3:
                 continue
             if smax < bb[q, 0] or smin > bb[q, 2] or t1 < bb[q, 1] or t0 > bb[q, 3]:
                 continue
@@ -328,10 +334,6 @@ def _first_hit(ks, kt, polys, cnt, bb, obs_of, active, tol):
 def _first_speed(speeds, s_out, Lr, t0, vc, polys, cnt, bb, obs_of, tol):
     """Index of the lowest speed that carries the robot over [0, s_out] (then cruise) with no
     conflict before it leaves the stretch; -1 when none does."""
-    nobs = 0
-    for q in range(obs_of.shape[0]):
-        nobs = max(nobs, obs_of[q] + 1)
-    active = np.ones(nobs, dtype=np.bool_)
     ks = np.empty(3)
     kt = np.empty(3)
     for i in range(speeds.shape[0]):
@@ -343,7 +345,7 @@ def _first_speed(speeds, s_out, Lr, t0, vc, polys, cnt, bb, obs_of, tol):
         kt[1] = t_end
         ks[2] = max(Lr, s_out)
         kt[2] = t_end + (ks[2] - s_out) / vc
-        t, s, o = _first_hit(ks, kt, polys, cnt, bb, obs_of, active, tol)
+        t, s, o = _first_hit(ks, kt, polys, cnt, bb, obs_of, tol)
         if o < 0 or t > t_end + 1e-9:
             return i
     return -1
@@ -453,7 +455,6 @@ class Route:
         self.seg_len = seg
         self.length = float(self.S[-1])
         self.rejoin = None if rejoin is None else np.asarray(rejoin, dtype=float)
-        self._segs = None
 
     def point_at(self, s) -> np.ndarray:
         """Point(s) at arc length ``s`` (clamped to the route)."""
@@ -475,11 +476,6 @@ class Route:
 
     def segments(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Start points, unit directions, arc offsets and lengths of the segments."""
-        if self._segs is None:
-            self._segs = self._segments()
-        return self._segs
-
-    def _segments(self):
         A = self.points[:-1]
         L = self.seg_len
         U = np.diff(self.points, axis=0) / np.where(L > 0, L, 1.0)[:, None]
@@ -530,14 +526,10 @@ class DynamicContext:
                         0.0)
         return ctx
 
-    def hull(self, ob: Sensed, slack: float) -> np.ndarray:
-        """Convex enlarged shape of a sensed obstacle around its reference point: the convex
-        hull of its enlargement by ``margin``, every edge pushed out by ``slack``."""
-        n, c = self.hull_hp(ob, slack)
-        return _offset_vertices(n, c)
-
     def hull_hp(self, ob: Sensed, slack: float) -> tuple[np.ndarray, np.ndarray]:
-        """Half-planes ``n . x <= c`` (outward unit normals, offsets) of :meth:`hull`."""
+        """Half-planes ``n . x <= c`` (outward unit normals, offsets) of the convex enlarged
+        shape of a sensed obstacle around its reference point: the convex hull of its
+        enlargement by ``margin``, every edge pushed out by ``slack``."""
         h = self.hulls.get(ob.index)
         if h is None:
             hull = convex_hull(enlarge_polygon(ob.shape, self.margin, self.mode))
@@ -580,30 +572,22 @@ class ForbiddenMap:
     cnt: np.ndarray
     bb: np.ndarray
     obs_of: np.ndarray
-    seg_of: np.ndarray
     t0: float
     t_hi: float
     maxv: int
-
-    def __post_init__(self):
-        self.active = np.ones(len(self.obstacles), dtype=np.bool_)
 
     def hull(self, k: int) -> np.ndarray:
         """Vertices of the shape used for obstacle position ``k``, around its reference."""
         return _offset_vertices(*self.hp[k])
 
-    def first_hit(self, knots: np.ndarray, skip: int = -1) -> tuple[float, float, int]:
+    def first_hit(self, knots: np.ndarray) -> tuple[float, float, int]:
         """Earliest conflict ``(t, s, k)`` of a schedule; ``k`` is a position in
-        :attr:`obstacles` (-1 when safe). ``skip`` ignores one obstacle position."""
+        :attr:`obstacles` (-1 when safe)."""
         if len(self.cnt) == 0 or len(knots) < 2:
             return math.inf, math.nan, -1
-        active = self.active
-        if skip >= 0:
-            active = active.copy()
-            active[skip] = False
         k = np.ascontiguousarray(knots, dtype=float)
         t, s, o = _first_hit(k[:, 0], k[:, 1], self.polys, self.cnt, self.bb, self.obs_of,
-                             active, ST_TOL)
+                             ST_TOL)
         return float(t), float(s), int(o)
 
     def stretch(self, k: int, s_hit: float) -> tuple[float, float, float, float]:
@@ -715,14 +699,12 @@ def forbidden_map(ctx: DynamicContext, route: Route, known: list[Sensed], t0: fl
         z = np.zeros((0, 4, 2))
         return ForbiddenMap(route, [o.index for o in known], hp, z,
                             np.zeros(0, np.int64), np.zeros((0, 4)), np.zeros(0, np.int64),
-                            np.zeros(0, np.int64), t0, t_hi, 4)
+                            t0, t_hi, 4)
     HN, HC, HOFF, Q, V, TS, maxv = arrays
     polys, cnt, bb = _forbidden(A, U, S, L, Q, V, TS, HN, HC, HOFF, float(t0), float(t_hi),
                                 maxv, SEG_EXT)
-    nseg = len(L)
-    obs_of = np.tile(np.arange(nobs, dtype=np.int64), nseg)
-    seg_of = np.repeat(np.arange(nseg, dtype=np.int64), nobs)
-    return ForbiddenMap(route, [o.index for o in known], hp, polys, cnt, bb, obs_of, seg_of,
+    obs_of = np.tile(np.arange(nobs, dtype=np.int64), len(L))
+    return ForbiddenMap(route, [o.index for o in known], hp, polys, cnt, bb, obs_of,
                         t0, t_hi, maxv)
 
 
@@ -840,7 +822,7 @@ def decide(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
     stopped_trap = False
     threats: list[int] = []
     found: list[bool] = []  # whether some detour exists geometrically
-    tried_far = False
+    tried: set[int] = set()  # obstacles a detour round which was sought (and failed)
     around = kh  # the obstacle to go round when trapped
 
     def trap_time(k: int) -> float:
@@ -878,14 +860,12 @@ def decide(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
                 if here:
                     stopped_trap = True
                     break
-                if allow_maneuver and not tried_far:
+                if allow_maneuver and around not in tried:
                     # trapped before the waiting place: go round it from here
-                    tried_far = True
+                    tried.add(around)
                     d = _maneuver(ctx, t0, route, known, around, fm, found)
                     if d is not None:
-                        d.events.insert(0, conflict)
-                        d.meets = sorted(set(d.meets) | set(meets))
-                        return d
+                        return _with_conflict(d, conflict, meets)
                 # no detour from here yet: go to the waiting place and try again there
                 t_stop, until = t_arr + ctx.trap_wait, t_arr
             else:
@@ -925,15 +905,10 @@ def decide(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
                         events=[conflict, ev], meets=meets, standing=here, wait_at=at)
     # 5. trapped: maneuver
     if allow_maneuver:
-        d = None
         for k in dict.fromkeys([around, kh, *threats]):
-            d = _maneuver(ctx, t0, route, known, k, fm, found)
+            d = None if k in tried else _maneuver(ctx, t0, route, known, k, fm, found)
             if d is not None:
-                break
-        if d is not None:
-            d.events.insert(0, conflict)
-            d.meets = sorted(set(d.meets) | set(meets))
-            return d
+                return _with_conflict(d, conflict, meets)
         if stopped_trap and not found:
             # Stepping aside does not help against an obstacle that stays on the path.
             stand = np.array([[0.0, t0], [0.0, t0 + ctx.trap_wait]])
@@ -948,9 +923,7 @@ def decide(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
         hold_safe = fm.first_hit(np.array([[0.0, t0], [0.0, t0 + look]]))[2] < 0
         d = None if (stopped_trap and hold_safe) else _evade(ctx, t0, route, known, j)
         if d is not None:
-            d.events.insert(0, conflict)
-            d.meets = sorted(set(d.meets) | set(meets))
-            return d
+            return _with_conflict(d, conflict, meets)
     reason = trapped_reason or f"no safe way past obstacle {j}"
     # Last resort: stand here for one sensing period if that is safe, and decide again.
     hold = np.array([[0.0, t0], [0.0, t0 + ctx.period]])
@@ -963,6 +936,14 @@ def decide(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
     return Decision("blocked", route, np.array([[0.0, t0]]), obstacle=j, meets=meets,
                     reason=reason + "; no safe place to stand",
                     events=[conflict, {"kind": "blocked", "reason": reason}])
+
+
+def _with_conflict(d: Decision, conflict: dict, meets: list[int]) -> Decision:
+    """A maneuver decision with the conflict that led to it logged first, and the obstacles
+    met by the route it leaves counted too."""
+    d.events.insert(0, conflict)
+    d.meets = sorted(set(d.meets) | set(meets))
+    return d
 
 
 def _settle(fm: ForbiddenMap, s_w, s_out, t0, t_arr, t_w, vc) -> tuple[float | None, int]:
@@ -986,7 +967,7 @@ def _settle(fm: ForbiddenMap, s_w, s_out, t0, t_arr, t_w, vc) -> tuple[float | N
 
 
 def _inside(p, poly, tol) -> bool:
-    return bool(points_strictly_inside(np.asarray([p]), pack_polygons([poly]), tol)[0, 0])
+    return bool(obstacles_containing(p, [poly], tol))
 
 
 def _push_out(poly: np.ndarray, eps: float) -> np.ndarray:

@@ -186,7 +186,6 @@ class _World:
         self.tracks = [track_of(o) for o in scn.dynamic_obstacles]
         self.shapes = [np.asarray(o.shape, dtype=float) for o in scn.dynamic_obstacles]
         self.R = float(scn.robot.sensor_range)
-        self.T = float(scn.planner.dynamic.sensing_period)
         self.known: dict[int, Sensed] = {}
         self.in_view: set[int] = set()
 
