@@ -44,10 +44,7 @@ def _load(source: str):
 
 
 def _write_json(path: str, data: Any) -> None:
-    try:
-        Path(path).write_text(json.dumps(data, indent=1) + "\n")
-    except OSError as exc:
-        raise _Fail(f"{path}: cannot write ({exc.strerror})") from None
+    Path(path).write_text(json.dumps(data, indent=1) + "\n")
 
 
 def _check_out(path: str | None, suffixes: tuple[str, ...], option: str) -> None:
@@ -70,6 +67,13 @@ def _writing(path: str):
         yield
     except OSError as exc:
         raise _Fail(f"{path}: cannot write ({exc.strerror or exc})") from None
+
+
+def _save(args, path: str, write) -> None:
+    """Run ``write()`` (which writes ``path``), then say so."""
+    with _writing(path):
+        write()
+    _echo(args, f"wrote {path}")
 
 
 def _seed_of(args, scn=None) -> int:
@@ -173,8 +177,7 @@ def cmd_graph(args) -> int:
     _echo(args, f"{args.file}: {graph.n_vertices} vertices + start + goal, "
                 f"{feasible} feasible segments")
     if args.out:
-        _write_json(args.out, graph.to_dict())
-        _echo(args, f"wrote {args.out}")
+        _save(args, args.out, lambda: _write_json(args.out, graph.to_dict()))
     else:
         print(json.dumps(graph.to_dict()))
     return EXIT_OK
@@ -207,8 +210,7 @@ def _plan_summary(scn, n_vertices, result, exact) -> list[str]:
         rows.append(("Path length (m)", f"{result.length:.4f}" if result.ok else "-"))
         rows.append(("Computation time (s)", f"{result.compute_time_s:.6f}"))
     if exact is not result:
-        ratio = (result.length / exact.length if result.ok and exact.ok and exact.length > 0
-                 else float("nan"))
+        ratio = result.ratio_to(exact)
         rows.append(("Exact optimum (m)",
                      (f"{exact.length:.4f} [" + " ".join(str(v) for v in exact.vertices) + "]")
                      if exact.ok else "no path"))
@@ -253,24 +255,20 @@ def cmd_plan(args) -> int:
     for line in _plan_summary(scn, n_vertices, result, exact):
         _echo(args, line)
     if args.out:
-        _write_json(args.out, data)
-        _echo(args, f"wrote {args.out}")
+        _save(args, args.out, lambda: _write_json(args.out, data))
     if args.plot:
         from .plotting import plot_plan, save_figure
 
-        with _writing(args.plot):
-            save_figure(lambda ax: plot_plan(scn, result, ax=ax, graph=graph,
-                                             node_numbers=args.node_numbers), args.plot)
-        _echo(args, f"wrote {args.plot}")
+        _save(args, args.plot, lambda: save_figure(
+            lambda ax: plot_plan(scn, result, ax=ax, graph=graph,
+                                 node_numbers=args.node_numbers), args.plot))
     if args.convergence:
         if "history" not in result.extra:
             raise _Fail("--convergence needs --method ga (the exact planner has no history)")
         from .plotting import plot_convergence, save_figure
 
-        with _writing(args.convergence):
-            save_figure(lambda ax: plot_convergence(result, ax=ax), args.convergence,
-                        figsize=(7.5, 4.5))
-        _echo(args, f"wrote {args.convergence}")
+        _save(args, args.convergence, lambda: save_figure(
+            lambda ax: plot_convergence(result, ax=ax), args.convergence, figsize=(7.5, 4.5)))
     if not result.ok:
         if result.status is PlanStatus.NO_PATH:
             print(f"{args.file}: no collision-free path from start to goal "
@@ -313,21 +311,18 @@ def cmd_simulate(args) -> int:
     run = simulate(scn, method=method, seed=seed, ga=ga)
     for line in summary_lines(scn, run):
         _echo(args, line)
+    data = run.to_dict()
     if args.out:
-        _write_json(args.out, run.to_dict())
-        _echo(args, f"wrote {args.out}")
+        _save(args, args.out, lambda: _write_json(args.out, data))
     if args.plot:
         from .plotting import plot_run, save_figure
 
-        with _writing(args.plot):
-            save_figure(lambda ax: plot_run(scn, run, ax=ax), args.plot)
-        _echo(args, f"wrote {args.plot}")
+        _save(args, args.plot, lambda: save_figure(lambda ax: plot_run(scn, data, ax=ax),
+                                                   args.plot))
     if args.animate:
         from .plotting import animate_run
 
-        with _writing(args.animate):
-            animate_run(scn, run, args.animate)
-        _echo(args, f"wrote {args.animate}")
+        _save(args, args.animate, lambda: animate_run(scn, data, args.animate))
     if run.status != "reached":
         print(f"{args.file}: the robot did not reach the goal: {run.status} "
               f"({run.reason})", file=sys.stderr)
@@ -350,10 +345,8 @@ def cmd_generate(args) -> int:
                              seed=args.seed)
     except ValueError as exc:
         raise _Fail(f"generate: {exc}") from None
-    try:
+    with _writing(args.out):
         save_scenario(scn, args.out)
-    except OSError as exc:
-        raise _Fail(f"{args.out}: cannot write ({exc.strerror})") from None
     from .generate import LIKE
 
     wanted = LIKE[args.like]["moving"] if args.moving is None else args.moving
@@ -371,10 +364,8 @@ def cmd_demo(args) -> int:
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise _Fail(f"{args.out}: --out must be a folder (a file of that name exists)")
-    try:
+    with _writing(args.out):
         run_demo(out, quiet=args.quiet, progress=_progress_factory(args))
-    except OSError as exc:
-        raise _Fail(f"{args.out}: cannot write ({exc.strerror})") from None
     return EXIT_OK
 
 

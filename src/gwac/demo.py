@@ -14,7 +14,7 @@ writes into one folder:
 from __future__ import annotations
 
 import json
-import re
+import math
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -31,17 +31,6 @@ def _bar(progress, total: int, description: str):
     if progress is None:
         return None
     return progress(total, description)
-
-
-def _table(rows: list[tuple[str, str]], like: list[str] | None = None) -> list[str]:
-    """Rows as ``label  value`` lines, values in the column of the lines ``like``."""
-    width = max(len(k) for k, _ in rows) + 2
-    if like:
-        cols = [m.start(2) for m in (re.match(r"^(.*?\S)\s{2,}(\S.*)$", ln) for ln in like)
-                if m]
-        if cols:
-            width = max(width, max(set(cols), key=cols.count))
-    return [f"{k:<{width}}{v}" for k, v in rows]
 
 
 def run_demo(out_dir: str | Path = "gwac-demo", quiet: bool = False,
@@ -73,7 +62,7 @@ def run_demo(out_dir: str | Path = "gwac-demo", quiet: bool = False,
         save_figure,
     )
     from .scenario import load_scenario
-    from .simulate import simulate, summary_lines
+    from .simulate import SUMMARY_WIDTH, simulate, summary_lines
     from .visibility import build_visibility
 
     def say(text: str = "") -> None:
@@ -103,19 +92,13 @@ def run_demo(out_dir: str | Path = "gwac-demo", quiet: bool = False,
 
     say(f"gwac demo: built-in scenario {DEMO_SCENE!r} ({scn.name})")
     say()
-    lines = list(summary_lines(scn, run))
-    text = "\n".join(lines)
-    extra = []
-    if "optimum" not in text.lower():
-        ratio = (result.length / exact.length if result.ok and exact.ok and exact.length > 0
-                 else float("nan"))
-        extra = [("Exact optimum (Dijkstra) (m)", f"{exact.length:.4f}" if exact.ok
-                  else "no path"),
-                 ("GA length / optimum", f"{ratio:.6f}" if ratio == ratio else "-")]
-    for line in lines:
+    ratio = result.ratio_to(exact)
+    extra = [("Exact optimum (Dijkstra) (m)", f"{exact.length:.4f}" if exact.ok else "no path"),
+             ("GA length / optimum", "-" if math.isnan(ratio) else f"{ratio:.6f}")]
+    for line in summary_lines(scn, run):
         say(line)
-    for line in _table(extra, lines) if extra else []:
-        say(line)
+    for k, v in extra:
+        say(f"{k:<{SUMMARY_WIDTH}} {v}")
     say()
 
     paths = {
@@ -129,7 +112,7 @@ def run_demo(out_dir: str | Path = "gwac-demo", quiet: bool = False,
                 paths["scene"])
     save_figure(lambda ax: plot_convergence(result, ax=ax), paths["convergence"],
                 figsize=(7.5, 4.5))
-    save_figure(lambda ax: plot_run(scn, run, ax=ax), paths["run"])
+    save_figure(lambda ax: plot_run(scn, data, ax=ax), paths["run"])
     paths["run_json"].write_text(json.dumps(data, indent=1) + "\n")
     state: dict[str, Any] = {}
 
@@ -139,7 +122,7 @@ def run_demo(out_dir: str | Path = "gwac-demo", quiet: bool = False,
         state["bar"].update(done)
 
     try:
-        animate_run(scn, run, paths["animation"],
+        animate_run(scn, data, paths["animation"],
                     progress=None if progress is None else frame_done)
     finally:
         if "bar" in state:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from enum import StrEnum
@@ -73,6 +74,12 @@ class PlanResult:
     def nodes(self) -> list[int]:
         """The path's nodes as 0-based indices into the graph."""
         return [v - 1 for v in self.vertices]
+
+    def ratio_to(self, optimum: PlanResult) -> float:
+        """This path's length over the ``optimum``'s (nan when either has no path)."""
+        if self.ok and optimum.ok and optimum.length > 0:
+            return self.length / optimum.length
+        return math.nan
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict: method, status, vertices, path, length, compute_time_s, extras."""
