@@ -510,6 +510,21 @@ def test_usage_errors_give_one_line(capsys, argv, what):
     assert cap.out == ""
 
 
+def test_a_failing_animation_writer_is_one_line(tmp_path, capsys, monkeypatch):
+    import gwac.plotting
+    from gwac.plotting import AnimationError
+
+    def broken(scn, run, path, **kw):
+        raise AnimationError(f"{path}: ffmpeg failed (exit status 1)")
+
+    monkeypatch.setattr(gwac.plotting, "animate_run", broken)
+    out = tmp_path / "run.gif"
+    assert main(["simulate", "fig5", "--method", "exact", "--animate", str(out),
+                 "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"gwac: error: {out}: ffmpeg failed (exit status 1)"]
+
+
 def test_help_and_version_exit_0(capsys):
     assert main(["--version"]) == 0
     assert capsys.readouterr().out.startswith("gwac ")

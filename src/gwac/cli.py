@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from ._version import __version__
-from .errors import ScenarioError
+from .errors import GwacError, ScenarioError
 
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
@@ -496,6 +496,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except _Fail as exc:
         print(f"gwac: error: {exc}", file=sys.stderr)
         return exc.status
+    except GwacError as exc:  # e.g. an animation writer that fails
+        print(f"gwac: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     except KeyboardInterrupt:  # pragma: no cover - interactive
         print("gwac: interrupted", file=sys.stderr)
         return 130
