@@ -109,14 +109,14 @@ def exact_plan_stats(polygons, start, goal, world) -> tuple[ExactPath, dict]:
             packed.V, packed.off, packed.bbox, float(tol), *gr.args(), use_grid)
     m = len(idx)
     if m > ENCLOSED_CHECK:
-        # a goal (or start) walled into a small pocket: found by a short search from it,
-        # instead of settling every node reachable from the other end
+        # a goal walled into a small pocket: found by a short search from it, instead of
+        # settling every node reachable from the start (a start walled in is found as fast
+        # by the search from the start itself)
         rev = args[:4] + (m - 1, m - 2) + args[6:]
-        for a in (rev, args):
-            _, _, tests, exhausted = _astar(*a, ENCLOSED_CHECK, BLOCKER_CACHE)
-            stats["tested"] += int(tests)
-            if exhausted:
-                return _no_path(), stats
+        _, _, tests, exhausted = _astar(*rev, ENCLOSED_CHECK, BLOCKER_CACHE)
+        stats["tested"] += int(tests)
+        if exhausted:
+            return _no_path(), stats
     L, pred, tests, _ = _astar(*args, m + 1, BLOCKER_CACHE)
     stats["tested"] += int(tests)
     if not np.isfinite(L):
