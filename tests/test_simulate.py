@@ -47,6 +47,10 @@ def check_run(scn, run):
     speed = seg / np.diff(tr[:, 0])
     assert speed.max() <= scn.robot.max_speed + 1e-6
     assert run.total_wait_s == pytest.approx(np.diff(tr[:, 0])[seg < 1e-12].sum())
+    for e in run.events:  # a rejoin is logged where and when the robot is at that vertex
+        if e["kind"] == "rejoin":
+            at = [np.interp(e["t"], tr[:, 0], tr[:, i]) for i in (1, 2)]
+            assert at == pytest.approx(e["at"], abs=1e-6)
     assert run.status in ("reached", "blocked", "timeout")
     if run.status == "reached":
         assert np.allclose(tr[-1, 1:], scn.robot.goal)
@@ -147,6 +151,15 @@ def test_two_obstacles_standing_side_by_side_are_gone_round_as_one_wall():
     assert len(man) == 1 and man[0]["t"] == pytest.approx(23.0, abs=1e-6)
     assert max(p[1] for p in man[0]["path"]) > 52.5  # over the top of the wall
     assert run.total_wait_s == 0.0
+
+
+def test_no_rejoin_is_logged_after_a_detour_was_given_up():
+    # env1-like seed 6: a detour is replaced by a step aside before its end is reached; the
+    # end of the abandoned detour must not be logged as reached
+    scn = generate_scene("env1", seed=6)
+    run = simulate(scn, method="exact", seed=6)
+    check_run(scn, run)
+    assert "maneuver" in kinds(run)
 
 
 def test_second_obstacle_threatens_the_waiting_place():

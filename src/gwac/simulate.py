@@ -407,7 +407,6 @@ class _Sim:
         for e in self.world.sense(0.0, pos):
             self._log(0.0, e)
         d = self._decide(t, route)
-        pending_rejoin = None
         if route.length <= 1e-9:  # already at the goal
             self._log(t, {"kind": "reached"})
             return self._result("reached", "", wall0)
@@ -416,9 +415,8 @@ class _Sim:
                 status, reason = "blocked", d.reason
                 self._log(t, {"kind": "blocked", "reason": d.reason})
                 break
-            if d.route.rejoin is not None:
-                pending_rejoin = d.route.rejoin
             route = d.route
+            rejoin = route.rejoin  # the detour's end, while it is ahead
             rows = _rows(route, d.knots)
             t_plan_end = float(d.knots[-1, 1])
             t_end = min(d.until, t_plan_end, self.timeout)
@@ -443,12 +441,11 @@ class _Sim:
             t = te
             pos = np.asarray(self.traj[-1][1:])
             route = route.cut(s_now)
-            if pending_rejoin is not None and route.rejoin is None:
+            if rejoin is not None and route.rejoin is None:  # reached it on this stretch
                 tr = np.asarray(self.traj)
-                hit = np.flatnonzero(np.all(np.abs(tr[:, 1:] - pending_rejoin) < 1e-9, axis=1))
+                hit = np.flatnonzero(np.all(np.abs(tr[:, 1:] - rejoin) < 1e-9, axis=1))
                 tj = float(tr[hit[0], 0]) if len(hit) else t
-                self._log(tj, {"kind": "rejoin", "at": [float(v) for v in pending_rejoin]})
-                pending_rejoin = None
+                self._log(tj, {"kind": "rejoin", "at": [float(v) for v in rejoin]})
             if route.length <= 1e-9:
                 status = "reached"
                 self._log(t, {"kind": "reached"})
