@@ -258,13 +258,33 @@ def _strictly_inside(x, y, V, s, e, tol):
 
 @njit(cache=True)
 def _enters(px, py, qx, qy, V, s, e, tol, ts):
-    """True when segment pq enters the interior of polygon V[s:e]; ``ts`` is scratch."""
+    """True when segment pq enters the interior of polygon V[s:e]; ``ts`` is scratch.
+
+    Quick exit first: if every vertex is within ``tol / 2`` of one closed side of the
+    segment's line, no point of the segment is farther than ``tol / 2`` from the polygon's
+    boundary, so none is strictly inside (by more than ``tol``).
+    """
     dx = qx - px
     dy = qy - py
     L2 = dx * dx + dy * dy
     if L2 <= tol * tol:
         return _strictly_inside(px, py, V, s, e, tol)
     L = np.sqrt(L2)
+    half = 0.5 * tol * L  # cross products compared with tol / 2 times |PQ|
+    pos = False
+    neg = False
+    for i in range(s, e):
+        o = dx * (V[i, 1] - py) - dy * (V[i, 0] - px)
+        if o > half:
+            pos = True
+            if neg:
+                break
+        elif o < -half:
+            neg = True
+            if pos:
+                break
+    if not (pos and neg):
+        return False
     ts[0] = 0.0
     ts[1] = 1.0
     n = 2
@@ -487,36 +507,6 @@ def build_grid(packed: Packed, cell: float | None = None) -> Grid:
 
 
 @njit(cache=True)
-def _enters_fast(px, py, qx, qy, V, s, e, tol, ts):
-    """``_enters`` with a quick exit when the segment's line leaves the polygon on one side.
-
-    If every vertex is within ``tol / 2`` of one closed side of the line, no point of the
-    segment is farther than ``tol / 2`` from the polygon's boundary, so none is strictly
-    inside: the same answer ``_enters`` gives, for less work.
-    """
-    dx = qx - px
-    dy = qy - py
-    L2 = dx * dx + dy * dy
-    if L2 > tol * tol:
-        half = 0.5 * tol * np.sqrt(L2)  # compare cross products with tol / 2 times |PQ|
-        pos = False
-        neg = False
-        for i in range(s, e):
-            o = dx * (V[i, 1] - py) - dy * (V[i, 0] - px)
-            if o > half:
-                pos = True
-                if neg:
-                    break
-            elif o < -half:
-                neg = True
-                if pos:
-                    break
-        if not (pos and neg):
-            return False
-    return _enters(px, py, qx, qy, V, s, e, tol, ts)
-
-
-@njit(cache=True)
 def _walk_count(px, py, qx, qy, V, off, bb, tol, gx0, gy0, gh, gnx, gny, gstart, gitems,
                 stamp, sid, ts, stop_at_first):
     """Number of polygons segment PQ enters (or 1 at the first one when ``stop_at_first``),
@@ -598,7 +588,7 @@ def _walk(px, py, qx, qy, V, off, bb, tol, gx0, gy0, gh, gnx, gny, gstart, gitem
                 continue
             stamp[k] = sid
             if _bbox_overlap(px, py, qx, qy, bb, k, tol):
-                if _enters_fast(px, py, qx, qy, V, off[k], off[k + 1], tol, ts):
+                if _enters(px, py, qx, qy, V, off[k], off[k + 1], tol, ts):
                     c += 1
                     if first < 0:
                         first = k
@@ -678,7 +668,7 @@ def _ab_rows(c0, step, nodes, usable, V, off, bb, tol, gx0, gy0, gh, gnx, gny, g
                 c = 0
                 for k in range(K):
                     if _bbox_overlap(px, py, qx, qy, bb, k, tol):
-                        if _enters_fast(px, py, qx, qy, V, off[k], off[k + 1], tol, ts):
+                        if _enters(px, py, qx, qy, V, off[k], off[k + 1], tol, ts):
                             c += 1
             B[i, j] = c
             B[j, i] = c
@@ -890,7 +880,7 @@ def _cached_block(ux, uy, vx, vy, x, blk, V, off, bb, tol, ts):
         if k < 0:
             return False
         if _bbox_overlap(ux, uy, vx, vy, bb, k, tol):
-            if _enters_fast(ux, uy, vx, vy, V, off[k], off[k + 1], tol, ts):
+            if _enters(ux, uy, vx, vy, V, off[k], off[k + 1], tol, ts):
                 return True
     return False
 
@@ -910,7 +900,7 @@ def _seg_hits(ux, uy, vx, vy, x, blk, V, off, bb, tol, gx0, gy0, gh, gnx, gny, g
         k = -1
         for i in range(off.shape[0] - 1):
             if _bbox_overlap(ux, uy, vx, vy, bb, i, tol):
-                if _enters_fast(ux, uy, vx, vy, V, off[i], off[i + 1], tol, ts):
+                if _enters(ux, uy, vx, vy, V, off[i], off[i + 1], tol, ts):
                     k = i
                     break
     if k < 0:
