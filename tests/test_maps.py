@@ -22,7 +22,7 @@ from gwac.geometry import tolerance
 from gwac.geometry.polygons import surely_simple
 from gwac.geometry.predicates import pack_polygons, segments_free
 from gwac.maps import GridMap, load_grid_map, polygonize, read_pgm, scenario_from_grid
-from gwac.maps.polygonize import GROW, TILE
+from gwac.maps.polygonize import GROW, TILE, outward_simplify
 from gwac.planning import PlanStatus, plan
 from gwac.planning.exact import exact_plan
 from gwac.scenario import load_scenario
@@ -300,6 +300,102 @@ def _bfs(free, a, b):
 
 
 # --------------------------------------------------------------------------------------
+# --simplify: outward only, within the tolerance, pieces simple and still overlapping
+
+
+def _simplified_ok(blocked, tol, resolution=1.0, origin=(0.0, 0.0)):
+    """Check the simplified pieces against the exact ones and the cells; returns both."""
+    exact = polygonize(blocked, resolution, origin)
+    simp = polygonize(blocked, resolution, origin, simplify=tol)
+    assert len(simp) == len(exact)  # one simplified piece per exact piece, in order
+    if not exact:
+        return exact, simp
+    assert surely_simple(simp).all()
+    P = np.array([shapely.Polygon(p) for p in exact], dtype=object)
+    Q = np.array([shapely.Polygon(p) for p in simp], dtype=object)
+    cells = _cells(GridMap(np.asarray(blocked), resolution, origin))
+    assert shapely.union_all(Q).buffer(1e-9 * resolution).covers(cells)
+    # outward only: each simplified piece contains its exact piece (never cuts into a cell)
+    assert shapely.covers(Q, P).all()
+    # ... and reaches at most tol further (Hausdorff; + the extra growth of GROW cell)
+    reach = shapely.buffer(P, tol + 2 * GROW * resolution + 1e-9 * resolution, quad_segs=32)
+    assert shapely.covers(reach, Q).all()
+    # pieces that overlapped still overlap by a positive width
+    tree = shapely.STRtree(P)
+    a, b = tree.query(P, predicate="intersects")
+    pair = a < b
+    inter = shapely.intersection(Q[a[pair]], Q[b[pair]])
+    assert np.all(shapely.area(inter) >= (GROW * resolution) ** 2 * 0.9)
+    return exact, simp
+
+
+def test_outward_simplify_merges_a_staircase_but_never_cuts_in():
+    # a diagonal wall of cells: a staircase on both sides
+    b = np.eye(12, dtype=bool) | np.eye(12, k=1, dtype=bool)
+    exact, simp = _simplified_ok(b, 0.75)
+    assert sum(map(len, simp)) < sum(map(len, exact)) / 3
+    exact, simp = _simplified_ok(b, 0.5)  # the inner corners are 0.71 from the outer line
+    assert sum(map(len, simp)) >= sum(map(len, exact)) - 4 * len(exact)
+    # a convex corner is never cut: a rectangle stays a rectangle
+    square = [[0, 0], [3, 0], [3, 2], [0, 2]]
+    assert outward_simplify(square, 10.0).tolist() == square
+    # a notch one cell wide and three deep: a corner of its floor goes at 0.95 (the triangle
+    # (3, 4) (3, 1) (2, 1) is filled), the whole notch only when tol reaches its depth
+    notch = [[0, 0], [5, 0], [5, 4], [3, 4], [3, 1], [2, 1], [2, 4], [0, 4]]
+    assert len(outward_simplify(notch, 0.9)) == len(notch)
+    assert len(outward_simplify(notch, 2.9)) == len(notch) - 1
+    assert outward_simplify(notch, 3.0).tolist() == [[0, 0], [5, 0], [5, 4], [0, 4]]
+
+
+def test_cli_simplify_fewer_vertices_same_cells_covered(tmp_path, capsys):
+    b = np.eye(20, dtype=bool) | np.eye(20, k=1, dtype=bool) | np.eye(20, k=-1, dtype=bool)
+    b[0, 10:] = False
+    path = tmp_path / "diag.map"
+    path.write_text("type octile\nheight 20\nwidth 20\nmap\n"
+                    + "\n".join("".join("@" if v else "." for v in row) for row in b) + "\n")
+    counts = []
+    for extra in ([], ["--simplify", "0.4"]):  # 0.8 cell at resolution 0.5
+        out = tmp_path / f"s{len(extra)}.json"
+        assert main(["import-map", str(path), "--out", str(out), "--resolution", "0.5",
+                     "--start", "9.75,9.25", "--goal", "0.25,0.25", *extra]) == 0
+        capsys.readouterr()
+        scn = load_scenario(out)
+        counts.append(sum(len(p) for p in scn.static_obstacles))
+        union = shapely.union_all([shapely.Polygon(p) for p in scn.static_obstacles])
+        assert union.covers(_cells(GridMap(b, 0.5, (0.0, 0.0))))
+    assert counts[1] < counts[0] / 2
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(3, 12), st.integers(3, 12), st.integers(0, 2**32 - 1),
+       st.floats(0.2, 0.6), st.sampled_from([0.3, 0.75, 1.5, 4.0]),
+       st.sampled_from([0.0, 0.2, 0.45]), st.sampled_from([1.0, 0.5]))
+def test_random_grids_simplified_outward_and_paths_keep_the_margin(h, w, seed, density, tol,
+                                                                 margin, res):
+    rng = np.random.default_rng(seed)
+    blocked = rng.random((h, w)) < density
+    origin = (-1.5, 2.0)
+    _simplified_ok(blocked, tol * res, res, origin)
+    free = np.argwhere(~blocked)
+    if len(free) < 2:
+        return
+    grid = GridMap(blocked, res, origin)
+    for _ in range(6):  # cell centres that the simplified obstacles leave free
+        (r0, c0), (r1, c1) = free[rng.choice(len(free), 2, replace=False)]
+        s, g = grid.cell_center(r0, c0), grid.cell_center(r1, c1)
+        try:
+            scn = scenario_from_grid(grid, margin=margin * res, start=s, goal=g,
+                                     simplify=tol * res)
+        except ScenarioError as exc:
+            assert "inside enlarged obstacle" in str(exc)
+            continue
+        r = plan(scn, "exact")
+        if r.ok:  # (the mitred enlargement is not monotone: no comparison with the exact one)
+            _check_path(grid, r.path, margin * res)
+        break
+
+
+# --------------------------------------------------------------------------------------
 # constructed maps: paths keep the margin from the cells
 
 
@@ -516,6 +612,8 @@ BAD = {
                     ["--goal"]),
     "bad point": ({"m.map": HEAD + "...\n...\n"}, "m.map", ["--start", "1;2", "--goal", "1,1"],
                   ["X,Y"]),
+    "simplify negative": ({"m.map": HEAD + "...\n...\n"}, "m.map", ["--simplify", "-0.1"],
+                          ["--simplify", ">= 0"]),
 }
 
 
@@ -531,7 +629,7 @@ def test_bad_input_one_line_exit_2(tmp_path, capsys, case):
     lines = err.strip().splitlines()
     assert len(lines) == 1, err
     assert "Traceback" not in err and lines[0].startswith("gwac")
-    if case not in ("bad point", "start alone"):
+    if case not in ("bad point", "start alone", "simplify negative"):
         assert target in lines[0]
     for w in words:
         assert w in lines[0], lines[0]

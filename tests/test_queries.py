@@ -103,14 +103,15 @@ def test_same_answer_as_plan(name, scn):
     assert PlanStatus.OK in seen
 
 
-@pytest.mark.parametrize("n,seed", [(40, 1), (120, 2)])
-def test_graph_mode_same_lengths(n, seed, monkeypatch):
-    """With the prepared segment graph (and no lazy A* budget, so that Dijkstra on the graph
-    answers every query): the exact planner's lengths, and free paths."""
+@pytest.mark.parametrize("n,seed,settle", [(40, 1, 0), (120, 2, 0), (120, 2, 5)])
+def test_graph_mode_same_lengths(n, seed, settle, monkeypatch):
+    """With the prepared segment graph (LAZY_SETTLE 0: A* on the graph answers every query;
+    5: the lazy A* first, the graph when it has not finished): the exact planner's lengths,
+    and free paths."""
     import gwac.planning.queries as queries
     from gwac.geometry import segments_free
 
-    monkeypatch.setattr(queries, "LAZY_SETTLE", 0)
+    monkeypatch.setattr(queries, "LAZY_SETTLE", settle)
     scn = random_static_scene(n, seed=seed, shapes="mixed", enlarge="offset")
     qp, lazy = QueryPlanner(scn, graph=True), QueryPlanner(scn)
     assert qp.n_graph_edges > 0 and lazy.n_graph_edges is None
@@ -123,6 +124,60 @@ def test_graph_mode_same_lengths(n, seed, monkeypatch):
             assert r.length == pytest.approx(ref.length, rel=1e-9, abs=1e-12)
             assert segments_free(r.path[:-1], r.path[1:], qp.problem.packed,
                                  qp.problem.tol).all()
+
+
+def test_graph_auto(monkeypatch):
+    """graph="auto" prepares the graph for GRAPH_MIN_QUERIES queries or more (or an unknown
+    number) on at most GRAPH_MAX_KEPT usable convex vertices; its answers keep the lengths of
+    the lazy A*; True above the limit and a bad value are OptionErrors."""
+    import gwac.planning.queries as queries
+    from gwac.planning.queries import GRAPH_MIN_QUERIES, graph_pays
+
+    scn = random_static_scene(60, seed=7, shapes="mixed", enlarge="offset")
+    lazy = QueryPlanner(scn, graph="auto", n_queries=GRAPH_MIN_QUERIES - 1)
+    auto = QueryPlanner(scn, graph="auto", n_queries=GRAPH_MIN_QUERIES)
+    assert not lazy.uses_graph and lazy.n_graph_edges is None and lazy.graph_time_s == 0
+    assert auto.uses_graph and auto.n_graph_edges > 0
+    assert 0 < auto.graph_time_s <= auto.prepare_time_s
+    assert QueryPlanner(scn, graph="auto").uses_graph  # unknown count: as many
+    assert graph_pays(auto.n_kept, GRAPH_MIN_QUERIES)
+    assert not graph_pays(auto.n_kept, GRAPH_MIN_QUERIES - 1)
+    rng = np.random.default_rng(7)
+    pts = _points(rng, auto.problem, 60)
+    statuses = set()
+    for a, b in zip(pts[::2], pts[1::2], strict=True):
+        r, ref = auto.plan(a, b), lazy.plan(a, b)
+        assert r.status is ref.status
+        statuses.add(r.status)
+        if r.ok:
+            assert r.length == pytest.approx(ref.length, rel=1e-9, abs=1e-12)
+    assert PlanStatus.OK in statuses
+    monkeypatch.setattr(queries, "GRAPH_MAX_KEPT", auto.n_kept - 1)
+    assert not QueryPlanner(scn, graph="auto", n_queries=10**6).uses_graph
+    with pytest.raises(OptionError, match="more than"):
+        QueryPlanner(scn, graph=True)
+    with pytest.raises(OptionError, match="graph: expected True, False or 'auto'"):
+        QueryPlanner(scn, graph="on")
+
+
+def test_graph_no_path_walled_in():
+    """On the graph, a goal walled in is no_path (in a pocket, reachable from inside)."""
+    bars = [[[40, 40], [60, 40], [60, 44], [40, 44]], [[40, 56], [60, 56], [60, 60], [40, 60]],
+            [[40, 40], [44, 40], [44, 60], [40, 60]], [[56, 40], [60, 40], [60, 60], [56, 60]],
+            [[70, 10], [80, 10], [80, 80], [70, 80]]]
+    scn = scenario_from_dict({
+        "version": 1, "world": [0, 0, 100, 100], "margin": 0.5, "enlarge": "offset",
+        "robot": {"start": [5, 5], "goal": [95, 95], "speed": 1, "max_speed": 2,
+                  "sensor_range": 5},
+        "static_obstacles": bars})
+    qp, lazy = QueryPlanner(scn, graph=True), QueryPlanner(scn)
+    assert qp.plan((5, 5), (50, 50)).status is PlanStatus.NO_PATH
+    assert qp.plan((50, 50), (5, 5)).status is PlanStatus.NO_PATH
+    r = qp.plan((50, 50), (48, 52))
+    assert r.ok and r.length == pytest.approx(math.hypot(2, 2), rel=1e-12)
+    r, ref = qp.plan((5, 5), (95, 50)), lazy.plan((5, 5), (95, 50))
+    assert r.ok and len(r.path) > 2 and r.length == pytest.approx(ref.length, rel=1e-12)
+    assert qp.plan((5, 5), (5, 5)).length == 0
 
 
 def test_same_answer_as_exact_plan_concave_overlapping():
@@ -360,6 +415,38 @@ def test_cli_queries_bad_options(scene, tmp_path, capsys, monkeypatch, extra, ne
     assert main(["plan", str(scene), "--queries", str(q), *extra]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and needle in err
+
+
+def test_cli_queries_graph(scene, tmp_path, capsys, monkeypatch):
+    """--graph on/off/auto: the same lengths; the summary line says whether the graph was
+    used; --graph on above the limit is one line, exit 2."""
+    import gwac.planning.queries as queries
+
+    q = tmp_path / "q.csv"
+    rng = np.random.default_rng(3)
+    pts = rng.uniform(-9.5, 9.5, size=(25, 4))
+    pts = pts[~((np.abs(pts[:, :2]) < 4).all(axis=1) | (np.abs(pts[:, 2:]) < 4).all(axis=1))]
+    q.write_text("sx,sy,gx,gy\n" + "".join(",".join(map(str, p)) + "\n" for p in pts))
+    lengths = {}
+    auto = len(pts) >= queries.GRAPH_MIN_QUERIES
+    for mode, used in (("off", False), ("on", True), ("auto", auto)):
+        out = tmp_path / f"r-{mode}.json"
+        assert main(["plan", str(scene), "--queries", str(q), "--out", str(out),
+                     "--graph", mode]) == 0
+        line = capsys.readouterr().out
+        assert ("with the segment graph" in line) is used
+        assert ("without the segment graph" in line) is not used
+        lengths[mode] = [r["length"] for r in json.loads(out.read_text())]
+    assert lengths["on"] == pytest.approx(lengths["off"], rel=1e-9)
+    assert lengths["auto"] == pytest.approx(lengths["off"], rel=1e-9)
+    monkeypatch.setattr(queries, "GRAPH_MAX_KEPT", 1)
+    assert main(["plan", str(scene), "--queries", str(q), "--out",
+                 str(tmp_path / "r.json"), "--graph", "on"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--graph on:" in err and "more than 1" in err
+    assert main(["plan", str(scene), "--queries", str(q), "--out",
+                 str(tmp_path / "r.json")]) == 0  # auto: no graph above the limit
+    assert "without the segment graph" in capsys.readouterr().out
 
 
 def test_cli_bad_query_file(scene, tmp_path, capsys):

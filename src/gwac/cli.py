@@ -274,7 +274,11 @@ def _plan_queries(args, scn) -> int:
 
     queries = read_queries(args.queries, scn.world)
     _compile_notice(args)
-    planner = QueryPlanner(scn)
+    mode = {"on": True, "off": False}.get(args.graph, "auto")
+    try:
+        planner = QueryPlanner(scn, graph=mode, n_queries=len(queries))
+    except OptionError as exc:  # --graph on above GRAPH_MAX_KEPT usable convex vertices
+        raise _Fail(f"--graph on: {exc}") from None
     maker = _progress_factory(args)
     bar = maker(len(queries), "queries") if maker is not None else None
     try:
@@ -293,7 +297,10 @@ def _plan_queries(args, scn) -> int:
         counts[r.status.value] = counts.get(r.status.value, 0) + 1
     times = [r.compute_time_s for r in results]
     _echo(args, f"{args.file}: {len(queries)} queries, {planner.n_vertices} vertices "
-                f"({planner.n_kept} usable convex), prepared in {planner.prepare_time_s:.3f} s; "
+                f"({planner.n_kept} usable convex), prepared in {planner.prepare_time_s:.3f} s"
+                + (f" with the segment graph ({planner.n_graph_edges} edges, "
+                   f"{planner.graph_time_s:.3f} s); " if planner.uses_graph
+                   else " without the segment graph; ")
                 + ", ".join(f"{v} {k}" for k, v in counts.items())
                 + f"; query time median {statistics.median(times):.4f} s, "
                   f"max {max(times):.4f} s")
@@ -456,6 +463,8 @@ def cmd_import_map(args) -> int:
         raise _Fail("--start and --goal go together (give both or neither)")
     if args.margin < 0 or not math.isfinite(args.margin):
         raise _Fail(f"--margin: must be a finite number >= 0 (got {args.margin:g})")
+    if args.simplify < 0 or not math.isfinite(args.simplify):
+        raise _Fail(f"--simplify: must be a finite number >= 0 (got {args.simplify:g})")
     import time
 
     from .maps.gridmap import load_grid_map, scenario_from_grid
@@ -463,7 +472,8 @@ def cmd_import_map(args) -> int:
 
     t0 = time.perf_counter()
     grid = load_grid_map(args.map, resolution=args.resolution, unknown=args.unknown)
-    scn = scenario_from_grid(grid, margin=args.margin, start=args.start, goal=args.goal)
+    scn = scenario_from_grid(grid, margin=args.margin, start=args.start, goal=args.goal,
+                             simplify=args.simplify)
     with _writing(args.out):
         save_scenario(scn, args.out)
     dt = time.perf_counter() - t0
@@ -589,6 +599,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--queries", metavar="FILE",
                    help="plan every start/goal pair of FILE (CSV sx,sy,gx,gy or MovingAI "
                         ".scen) with the exact planner, prepared once; needs --out")
+    p.add_argument("--graph", choices=("auto", "on", "off"), default="auto",
+                   help="with --queries: also prepare the graph of free tangent segments "
+                        "between convex vertices (fast queries in mazes); auto (default): "
+                        "for 20 queries or more on at most 4000 usable convex vertices")
     p.add_argument("--plot", metavar="FILE.png", help="draw the scene and the path")
     p.add_argument("--node-numbers", action="store_true", help="label nodes in --plot")
     p.add_argument("--convergence", metavar="FILE.png",
@@ -634,6 +648,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="robot start (default: centre of the first free cell)")
     p.add_argument("--goal", type=_point, metavar="X,Y",
                    help="robot goal (default: centre of the last free cell)")
+    p.add_argument("--simplify", type=float, default=0.0, metavar="TOL",
+                   help="merge boundary steps outward, moving the walls at most TOL metres "
+                        "into free space (default 0: exact)")
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
 
     p = add("demo", cmd_demo,

@@ -433,7 +433,7 @@ def read_pgm(data: bytes, source: str | None = None) -> np.ndarray:
 
 
 def scenario_from_grid(grid: GridMap, *, margin: float = 0.0, start=None, goal=None,
-                       name: str | None = None) -> Scenario:
+                       name: str | None = None, simplify: float = 0.0) -> Scenario:
     """The scenario of an occupancy grid: its blocked cells as obstacles.
 
     Parameters
@@ -447,6 +447,11 @@ def scenario_from_grid(grid: GridMap, *, margin: float = 0.0, start=None, goal=N
         order (top row first) and of the last one.
     name : str, optional
         The scenario's name (default: from the grid's file name).
+    simplify : float, optional
+        Outward simplification tolerance (m), >= 0 (default 0: the exact union of the
+        cells). Each obstacle then has fewer vertices, contains its exact polygon (it never
+        uncovers a blocked cell) and reaches at most ``simplify`` further into free space
+        (:func:`gwac.maps.polygonize`).
 
     Returns
     -------
@@ -459,7 +464,12 @@ def scenario_from_grid(grid: GridMap, *, margin: float = 0.0, start=None, goal=N
     ScenarioError
         As :func:`gwac.scenario.scenario_from_dict` (e.g. a start inside an enlarged
         obstacle).
+    OptionError
+        For a ``simplify`` that is not a finite number >= 0.
     """
+    if (isinstance(simplify, bool) or not isinstance(simplify, (int, float))
+            or not math.isfinite(simplify) or simplify < 0):
+        raise OptionError(f"simplify: must be a finite number >= 0 (got {simplify!r})")
     free = np.flatnonzero(~grid.blocked.ravel())
     if free.size == 0:
         raise ScenarioError("the map has no free cell", source=grid.source)
@@ -468,7 +478,7 @@ def scenario_from_grid(grid: GridMap, *, margin: float = 0.0, start=None, goal=N
         start = grid.cell_center(*divmod(int(free[0]), w))
     if goal is None:
         goal = grid.cell_center(*divmod(int(free[-1]), w))
-    polys = polygonize(grid.blocked, grid.resolution, grid.origin)
+    polys = polygonize(grid.blocked, grid.resolution, grid.origin, simplify=simplify)
     if name is None and grid.source:
         name = Path(grid.source).stem
     data = {

@@ -17,9 +17,15 @@ The obstacles cover the union of the blocked cells, slightly over (conservativel
    until no piece is larger than ``T`` in x or y. The planner indexes polygons by bounding
    box: uncut, the walls of a maze, one polygon as large as the map, would be walked edge by
    edge in every segment test. A simple polygon cut by a half-plane has no holes.
-6. **Overlap.** Every piece is grown by :data:`GROW` cell (mitred corners), so that pieces
-   that meet along a cut overlap by ``2 GROW``: the planner treats touching as free, so a
-   wall of merely touching pieces would leak.
+6. **Simplification** (only with ``simplify`` > 0): each piece's boundary is simplified
+   *outward* by :func:`outward_simplify`: runs of vertices (the steps of a staircase, a
+   notch) are replaced by one chord only when all of them lie on the piece's side of it,
+   within ``simplify`` of it and between its ends. The simplified piece contains the exact
+   one, lies within ``simplify`` of it (Hausdorff distance) and is simple.
+7. **Overlap.** Every piece is grown by :data:`GROW` cell (mitred corners; ``2 GROW`` for
+   simplified pieces, so that each contains the grown exact piece too), so that pieces
+   that meet along a cut overlap by at least ``2 GROW``: the planner treats touching as
+   free, so a wall of merely touching pieces would leak.
 
 Examples
 --------
@@ -36,7 +42,7 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
-__all__ = ["polygonize", "cell_rectangles", "FILLER", "GROW", "TILE"]
+__all__ = ["polygonize", "cell_rectangles", "outward_simplify", "FILLER", "GROW", "TILE"]
 
 #: Side (in cells) of the filler square centred on the shared corner of a diagonal pinch
 FILLER = 2e-3
@@ -44,6 +50,8 @@ FILLER = 2e-3
 GROW = 1e-3
 #: Side (in cells) of the tiles that pieces larger than this are cut into
 TILE = 32
+#: The most vertices one chord of :func:`outward_simplify` replaces
+CHORD_SPAN = 96
 
 
 def cell_rectangles(blocked: np.ndarray) -> np.ndarray:
@@ -163,7 +171,149 @@ def _tiled(poly, tile: int) -> list:
     return out
 
 
-def polygonize(blocked, resolution: float, origin) -> list[np.ndarray]:
+def _orient(px, py, qx, qy, ax, ay):
+    """``cross(q - p, a - p)``: > 0 when ``a`` is left of ``p -> q`` (numpy broadcasting)."""
+    return (qx - px) * (ay - py) - (qy - py) * (ax - px)
+
+
+def _crossing(p, q, a, b) -> np.ndarray:
+    """For each segment ``a[i] b[i]``: True when it meets the closed segment ``p q``."""
+    o1 = _orient(p[0], p[1], q[0], q[1], a[:, 0], a[:, 1])
+    o2 = _orient(p[0], p[1], q[0], q[1], b[:, 0], b[:, 1])
+    o3 = _orient(a[:, 0], a[:, 1], b[:, 0], b[:, 1], p[0], p[1])
+    o4 = _orient(a[:, 0], a[:, 1], b[:, 0], b[:, 1], q[0], q[1])
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    box = ((np.minimum(p, q) <= hi) & (np.maximum(p, q) >= lo)).all(axis=1)
+    return (o1 * o2 <= 0) & (o3 * o4 <= 0) & box
+
+
+def _folds_back(p, q, r) -> bool:
+    """True when the segment from ``p`` to ``r`` runs along ``p -> q`` (collinear, same way):
+    a segment sharing only the end ``p`` with the chord ``p q`` must not do that."""
+    return (_orient(p[0], p[1], q[0], q[1], r[0], r[1]) == 0
+            and (q[0] - p[0]) * (r[0] - p[0]) + (q[1] - p[1]) * (r[1] - p[1]) > 0)
+
+
+def _chord_free(W, n, cur, j, chords) -> bool:
+    """The chord ``W[cur] W[j]`` meets the ring's other edges and the chords taken so far
+    only at its own two ends (and there without running along them)."""
+    p, q = W[cur], W[j]
+    e = np.arange(n)
+    inside = (e >= cur) & (e < j)                 # the chain's own edges
+    before, after = (cur - 1) % n, j % n          # the edges sharing p and q
+    other = ~inside
+    other[before] = other[after] = False
+    if other.any() and _crossing(p, q, W[e[other]], W[e[other] + 1]).any():
+        return False
+    if _folds_back(p, q, W[before]) or _folds_back(q, p, W[after + 1]):
+        return False
+    if chords:  # every step so far: chords[-1] ends at p, chords[0] starts at W[0]
+        ca = np.array([c[0] for c in chords])
+        cb = np.array([c[1] for c in chords])
+        far = np.ones(len(chords), dtype=bool)
+        far[-1] = False
+        if j == n:
+            far[0] = False
+        if far.any() and _crossing(p, q, ca[far], cb[far]).any():
+            return False
+        if _folds_back(p, q, ca[-1]) or (j == n and _folds_back(q, p, cb[0])):
+            return False
+    return True
+
+
+def outward_simplify(ring, tol: float, span: int | None = None) -> np.ndarray:
+    """A simple ring with fewer vertices that contains ``ring`` and lies within ``tol`` of it.
+
+    Greedy, from the lowest of the leftmost vertices (always kept): from the last kept vertex
+    ``p``, the chord to the farthest vertex ``q`` (at most ``span`` vertices on) is taken when
+
+    1. every vertex between them lies in the rectangle on the polygon's side of the chord:
+       at a distance 0 to ``tol`` from its line, and projecting between ``p`` and ``q``;
+    2. the chord meets no other edge of the ring and no chord taken so far (but at its ends).
+
+    By (2) the region between the chord and the vertices it replaces lies outside the
+    polygon, so the result contains it and is simple; by (1) that region lies within ``tol``
+    of the replaced vertices (every point of it is within ``tol`` of the replaced boundary
+    along the chord's normal), so the Hausdorff distance is at most ``tol``. Vertices only
+    disappear: the kept ones do not move.
+
+    Parameters
+    ----------
+    ring : array_like, shape (n, 2)
+        A simple polygon, counter-clockwise, without a closing vertex.
+    tol : float
+        The largest distance (in the ring's units) the boundary may move outward, >= 0.
+    span : int, optional
+        The most vertices one chord may replace (default :data:`CHORD_SPAN`).
+
+    Returns
+    -------
+    numpy.ndarray, shape (m, 2)
+        The kept vertices, counter-clockwise, ``m <= n``.
+
+    Examples
+    --------
+    A staircase of unit steps: its outer corners are on one line, the inner ones 0.71 from it.
+
+    >>> stairs = [[0, 0], [4, 0], [4, 1], [3, 1], [3, 2], [2, 2], [2, 3], [1, 3], [1, 4],
+    ...           [0, 4]]
+    >>> outward_simplify(stairs, 0.8).tolist()
+    [[0.0, 0.0], [4.0, 0.0], [4.0, 1.0], [1.0, 4.0], [0.0, 4.0]]
+    >>> len(outward_simplify(stairs, 0.5))  # the inner corners are farther than 0.5
+    10
+    """
+    V = np.asarray(ring, dtype=float)
+    n = len(V)
+    if n <= 3 or tol <= 0:
+        return V
+    span = CHORD_SPAN if span is None else int(span)
+    a = int(np.lexsort((V[:, 1], V[:, 0]))[0])
+    V = np.roll(V, -a, axis=0)
+    W = np.vstack([V, V[:1]])  # W[n] is W[0]
+    keep = [0]
+    chords: list[tuple[np.ndarray, np.ndarray]] = []
+    cur = 0
+    while cur < n:
+        best = cur + 1
+        top = min(cur + span, n if cur > 0 else n - 1)
+        if top >= cur + 2:
+            js = np.arange(cur + 2, top + 1)
+            ks = np.arange(cur + 1, top)
+            d = W[js] - W[cur]
+            r = W[ks] - W[cur]
+            cr = d[:, :1] * r[None, :, 1] - d[:, 1:] * r[None, :, 0]
+            dt = d[:, :1] * r[None, :, 0] + d[:, 1:] * r[None, :, 1]
+            L2 = (d * d).sum(axis=1)[:, None]
+            good = (cr >= 0) & (cr * cr <= tol * tol * L2) & (dt >= 0) & (dt <= L2)
+            good |= ks[None, :] >= js[:, None]     # only the vertices between count
+            valid = good.all(axis=1) & (L2[:, 0] > 0)
+            for j in js[valid][::-1]:
+                if _chord_free(W, n, cur, int(j), chords):
+                    best = int(j)
+                    break
+        chords.append((W[cur], W[best]))  # a chord or a kept edge: both bound later chords
+        cur = best
+        if cur < n:
+            keep.append(cur)
+    return V[keep]
+
+
+def _simplified(pieces: np.ndarray, tol: float) -> np.ndarray:
+    """Each piece (a Polygon without holes) simplified outward by ``tol`` (cell units); a piece
+    whose result fails the checks (valid, covering the piece) is kept as it was."""
+    pieces = shapely.orient_polygons(pieces, exterior_cw=False)
+    out = []
+    for poly in pieces:
+        ring = shapely.get_coordinates(poly.exterior)[:-1]
+        kept = outward_simplify(ring, tol)
+        out.append(poly if len(kept) == len(ring) else shapely.Polygon(kept))
+    out = np.asarray(out, dtype=object)
+    ok = shapely.is_valid(out) & shapely.covers(out, pieces)
+    return np.where(ok, out, pieces)
+
+
+def polygonize(blocked, resolution: float, origin,
+               simplify: float = 0.0) -> list[np.ndarray]:
     """The blocked cells of a grid as simple, slightly overlapping polygons.
 
     Parameters
@@ -174,13 +324,18 @@ def polygonize(blocked, resolution: float, origin) -> list[np.ndarray]:
         Cell side (m).
     origin : (float, float)
         World position (m) of the grid's bottom-left corner.
+    simplify : float, optional
+        Outward simplification tolerance (m), >= 0 (default 0: none). Each piece is replaced
+        by one with fewer vertices that contains it and lies within ``simplify`` of it
+        (:func:`outward_simplify`); pieces that met still overlap.
 
     Returns
     -------
     list of numpy.ndarray, shape (k, 2)
         Counter-clockwise vertices in metres, without a closing vertex. Their union contains
-        every blocked cell and lies within ``3e-3 * resolution`` of them (fillers, growth);
-        pieces that meet overlap by a positive width (see the module's description).
+        every blocked cell and lies within ``3e-3 * resolution`` of them (fillers, growth;
+        plus ``simplify`` and ``1e-3 * resolution`` more when simplified); pieces that meet
+        overlap by a positive width (see the module's description).
 
     Examples
     --------
@@ -221,7 +376,11 @@ def polygonize(blocked, resolution: float, origin) -> list[np.ndarray]:
         for piece in _simple_pieces(poly):
             pieces.extend(_tiled(piece, TILE))
     pieces = shapely.simplify(np.asarray(pieces, dtype=object), 0.0)  # collinear vertices
-    grown = shapely.buffer(pieces, GROW, join_style="mitre", mitre_limit=2.0)
+    tol = float(simplify) / float(resolution)
+    if tol > 0:
+        pieces = _simplified(pieces, tol)
+    grown = shapely.buffer(pieces, GROW * (2 if tol > 0 else 1), join_style="mitre",
+                           mitre_limit=2.0)
     grown = shapely.orient_polygons(grown, exterior_cw=False)
     rings = shapely.get_exterior_ring(grown)
     coords, owner = shapely.get_coordinates(rings, return_index=True)

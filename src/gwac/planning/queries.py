@@ -10,6 +10,14 @@ arrays: same length, same vertices in the paper's numbering); only the status of
 that is not a usable node differs: ``invalid_start`` / ``invalid_goal`` instead of
 ``no_path``. No N x N matrix is built.
 
+With ``graph=True`` (or ``"auto"``, :func:`graph_pays`: at most :data:`GRAPH_MAX_KEPT`
+usable convex vertices and at least :data:`GRAPH_MIN_QUERIES` queries, what
+``gwac plan --queries`` uses) the preparation also tests every pair of usable convex
+vertices once and keeps the free tangent segments; a query then connects its start and goal
+to that graph (their free tangent segments) and runs A* on it: the same lengths (to
+rounding), in a few milliseconds where the lazy A* needs seconds (the long corridors of a
+maze, where the Euclidean heuristic does not guide it).
+
 :func:`read_queries` reads a query file (a CSV ``sx,sy,gx,gy`` in world coordinates, or a
 MovingAI ``.scen`` in cell coordinates) and :func:`query_rows` turns queries and results into
 the rows ``gwac plan SCENE --queries FILE --out RESULTS`` writes.
@@ -40,11 +48,11 @@ import numpy as np
 from ..errors import OptionError, ScenarioError
 from ..scenario.models import Scenario
 from ..scenario.problem import Problem, prepare
-from .exact import _ends_usable, _prepare_static, _search
+from .exact import BLOCKER_CACHE, _astar, _ends_usable, _prepare_static, _search
 from .result import PlanResult, PlanStatus, result_from_nodes
 
-__all__ = ["QueryPlanner", "Query", "read_queries", "query_rows", "CSV_COLUMNS",
-           "GRAPH_MAX_KEPT", "LAZY_SETTLE"]
+__all__ = ["QueryPlanner", "Query", "read_queries", "query_rows", "graph_pays", "CSV_COLUMNS",
+           "GRAPH_MAX_KEPT", "GRAPH_MIN_QUERIES", "LAZY_SETTLE"]
 
 
 #: The columns of a RESULTS.csv (``optimal_octile`` and ``ratio`` follow for a ``.scen``).
@@ -56,51 +64,70 @@ CSV_COLUMNS = ("sx", "sy", "gx", "gy", "status", "length", "compute_time_s")
 GRAPH_MAX_KEPT = 4000
 
 
-#: A query first runs the exact planner's lazy A* for at most this many settled nodes; when
-#: it has not reached the goal by then and the graph is prepared, Dijkstra on the graph
-#: answers instead.
-LAZY_SETTLE = 50
+#: With the graph prepared, a query first runs the exact planner's lazy A* for at most this
+#: many settled nodes, and A* on the graph answers when it has not reached the goal by then.
+#: 0 (the default): every query on the graph, the fastest on the benchmark maps (a query on
+#: the graph takes 2-6 ms; a lazy A* that gives up after 50 settled nodes in a maze's
+#: corridors has spent 15-20 ms).
+LAZY_SETTLE = 0
 
 
-def _tangent_ok(ux, uy, dx, dy, L, nb, tol):
-    """Vectorised ``_tangent`` of :mod:`gwac.planning.exact` (same arithmetic)."""
-    ca = dx * (nb[:, 1] - uy) - dy * (nb[:, 0] - ux)
-    cb = dx * (nb[:, 3] - uy) - dy * (nb[:, 2] - ux)
-    t = tol * L
-    return ~(((ca > t) & (cb < -t)) | ((ca < -t) & (cb > t)))
-
-
-def _free_pairs(st, X, Y, NB, i, J, i_is_vertex):
-    """Of the segments from node i (coordinates ``X[i], Y[i]``, or the point ``i`` itself)
-    to the kept vertices ``J``: those tangent at both ends (or shorter than tol) and free."""
-    from ..geometry.predicates import segments_free
-
-    ux, uy = i
-    dx, dy = X[J] - ux, Y[J] - uy
-    L = np.sqrt(dx * dx + dy * dy)
-    ok = _tangent_ok(X[J], Y[J], -dx, -dy, L, NB[J], st.tol)
-    if i_is_vertex is not None:
-        ok &= _tangent_ok(ux, uy, dx, dy, L, NB[[i_is_vertex]], st.tol)
-    ok |= L <= st.tol
-    J, L = J[ok], L[ok]
-    P = np.broadcast_to(np.asarray([ux, uy], float), (len(J), 2))
-    free = segments_free(P, np.column_stack([X[J], Y[J]]), st.packed, st.tol)
-    return J[free], np.maximum(L[free], 1e-300)
+#: ``QueryPlanner(..., graph="auto")`` prepares the graph for at least this many queries.
+GRAPH_MIN_QUERIES = 20
 
 
 def _segment_graph(st):
-    """The free tangent segments between the kept vertices: (i, j, length) arrays, i < j."""
-    X, Y, NB = st.VX, st.VY, st.VNB
-    m = len(X)
-    I, J, W = [], [], []
-    for i in range(m - 1):
-        j, w = _free_pairs(st, X, Y, NB, (X[i], Y[i]), np.arange(i + 1, m), i)
-        I.append(np.full(len(j), i))
-        J.append(j)
-        W.append(w)
-    if not I:
-        return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0)
-    return np.concatenate(I), np.concatenate(J), np.concatenate(W)
+    """The free tangent segments between the kept vertices: (i, j, length) arrays, i < j
+    (every pair tested once, compiled: :func:`gwac.planning._graph_kernels._segment_graph`)."""
+    from ._graph_kernels import _segment_graph as kernel
+
+    p = st.packed
+    return kernel(st.VX, st.VY, st.VNB, p.V, p.off, p.bbox, float(st.tol), *st.grid_args,
+                  st.use_grid, BLOCKER_CACHE)
+
+
+def _point_edges(st, point):
+    """The free segments from ``point`` to the kept vertices that are tangent at the
+    vertex: (kept indices, lengths)."""
+    from ._graph_kernels import _point_edges as kernel
+
+    p = st.packed
+    return kernel(float(point[0]), float(point[1]), st.VX, st.VY, st.VNB, p.V, p.off,
+                  p.bbox, float(st.tol), *st.grid_args, st.use_grid, BLOCKER_CACHE)
+
+
+def _csr(m, I, J, W):
+    """The symmetric adjacency of the edges (I, J, W) of m nodes: (indptr, indices,
+    weights)."""
+    src, dst, w = np.concatenate([I, J]), np.concatenate([J, I]), np.concatenate([W, W])
+    order = np.argsort(src, kind="stable")
+    indptr = np.zeros(m + 1, dtype=np.int64)
+    np.cumsum(np.bincount(src, minlength=m), out=indptr[1:])
+    return indptr, np.ascontiguousarray(dst[order]), np.ascontiguousarray(w[order])
+
+
+def graph_pays(n_kept: int, n_queries: int | None) -> bool:
+    """Whether ``graph="auto"`` prepares the segment graph: at most
+    :data:`GRAPH_MAX_KEPT` usable convex vertices and at least :data:`GRAPH_MIN_QUERIES`
+    queries (an unknown number, None, counts as enough).
+
+    Parameters
+    ----------
+    n_kept : int
+        The scene's usable convex vertices (:attr:`QueryPlanner.n_kept`).
+    n_queries : int or None
+        How many queries will be asked.
+
+    Returns
+    -------
+    bool
+
+    Examples
+    --------
+    >>> graph_pays(3000, 50), graph_pays(3000, 5), graph_pays(GRAPH_MAX_KEPT + 1, 10**6)
+    (True, False, False)
+    """
+    return n_kept <= GRAPH_MAX_KEPT and (n_queries is None or n_queries >= GRAPH_MIN_QUERIES)
 
 
 class QueryPlanner:
@@ -110,21 +137,29 @@ class QueryPlanner:
     ----------
     scenario : Scenario or Problem
         The scene (its robot's start and goal are not used; a scenario is prepared first).
-    graph : bool, optional
-        Also prepare the graph of free tangent segments between the usable convex vertices
-        (every pair tested once: slow to prepare, up to :data:`GRAPH_MAX_KEPT` of them),
-        used by the queries the lazy A* does not finish within :data:`LAZY_SETTLE` settled
-        nodes (mazes: long corridors, where the Euclidean heuristic does not help). Answers
-        found on the graph have the same length (to rounding) as the exact planner's; where
-        two paths are equally short they may take the other one. Default False: every
-        query is the exact planner's lazy A*.
+    graph : {False, True, "auto"}, optional
+        True: also prepare the graph of free tangent segments between the usable convex
+        vertices (every pair tested once, up to :data:`GRAPH_MAX_KEPT` of them: more is
+        an :class:`~gwac.errors.OptionError`). A query then runs the exact planner's lazy
+        A* for at most :data:`LAZY_SETTLE` settled nodes and, when that has not reached
+        the goal, A* on the graph plus the free tangent segments of its start and goal
+        (mazes: long corridors, where the Euclidean heuristic of the lazy A* does not
+        help). Answers found on the graph have the same length (to rounding) as the
+        exact planner's; where two paths are equally short they may take the other one.
+        ``"auto"``: the graph when :func:`graph_pays` (``n_kept``, ``n_queries``).
+        Default False: every query is the exact planner's lazy A*.
+    n_queries : int, optional
+        How many queries will be asked (for ``graph="auto"``; None: unknown, as many).
 
     Attributes
     ----------
     problem : Problem
         The prepared scene.
     prepare_time_s : float
-        Wall time of the preparation (packing, grid, neighbours, usable convex vertices).
+        Wall time of the preparation (packing, grid, neighbours, usable convex vertices,
+        and the graph when there is one).
+    graph_time_s : float
+        The part of it spent on the graph (0 without one).
 
     Examples
     --------
@@ -134,21 +169,38 @@ class QueryPlanner:
     >>> r = qp.plan(scn.robot.start, scn.robot.goal)
     >>> r.vertices == gwac.plan(scn, "exact").vertices
     True
+    >>> qg = QueryPlanner(scn, graph="auto", n_queries=100)
+    >>> qg.uses_graph, round(qg.plan(scn.robot.start, scn.robot.goal).length - r.length, 9)
+    (True, 0.0)
     """
 
-    def __init__(self, scenario: Scenario | Problem, graph: bool = False):
+    def __init__(self, scenario: Scenario | Problem, graph: bool | str = False,
+                 n_queries: int | None = None):
+        if graph not in (True, False, "auto"):
+            raise OptionError(f"graph: expected True, False or 'auto', got {graph!r}")
         t0 = time.perf_counter()
         self.problem = prepare(scenario)
         p = self.problem
         self._static = _prepare_static(p.polygons, p.world, packed=p.packed)
         self._vertices = p.packed.V
-        if graph and len(self._static.vidx) > GRAPH_MAX_KEPT:
-            raise OptionError(f"graph=True: {len(self._static.vidx)} usable convex vertices, "
-                              f"more than {GRAPH_MAX_KEPT} (all their pairs are tested)")
-        self._graph = _segment_graph(self._static) if graph else None
+        kept = len(self._static.vidx)
+        if graph == "auto":
+            graph = graph_pays(kept, n_queries)
+        if graph and kept > GRAPH_MAX_KEPT:
+            raise OptionError(f"{kept} usable convex vertices, more than {GRAPH_MAX_KEPT} for "
+                              f"the segment graph (it tests all their pairs)")
         # load the compiled search once, here, so that no query's time includes it
         corner = np.asarray(p.world[:2], dtype=float)
         _search(self._static, corner, corner, np.ones(2, dtype=bool))
+        self._graph = None
+        self.graph_time_s = 0.0
+        if graph:
+            t1 = time.perf_counter()
+            I, J, W = _segment_graph(self._static)
+            self._graph = (I, J, W)
+            self._csr = _csr(kept, I, J, W)
+            self.graph_time_s = time.perf_counter() - t1
+            self._on_graph(corner, corner)  # load the graph kernels (outside query times)
         self.prepare_time_s = time.perf_counter() - t0
 
     @property
@@ -160,6 +212,11 @@ class QueryPlanner:
     def n_kept(self) -> int:
         """How many vertices can be path vertices (usable and convex)."""
         return len(self._static.vidx)
+
+    @property
+    def uses_graph(self) -> bool:
+        """Whether the segment graph is prepared (``graph=True``, or ``"auto"`` chose it)."""
+        return self._graph is not None
 
     def endpoints_usable(self, start, goal) -> tuple[bool, bool]:
         """Whether ``start`` and ``goal`` are usable nodes (in the closed world, not strictly
@@ -203,9 +260,13 @@ class QueryPlanner:
         elif not ok[1]:
             status, length, nodes = PlanStatus.INVALID_GOAL, math.inf, []
         else:
-            budget = LAZY_SETTLE if self._graph is not None else None
-            found, _ = _search(self._static, start, goal, ok, max_settle=budget)
-            length, nodes = found if found is not None else self._dijkstra(start, goal)
+            if self._graph is None:
+                found, _ = _search(self._static, start, goal, ok)
+            else:
+                found = self._lazy(start, goal, LAZY_SETTLE) if LAZY_SETTLE > 0 else None
+                if found is None:
+                    found = self._on_graph(start, goal)
+            length, nodes = found
             status = PlanStatus.OK if nodes else PlanStatus.NO_PATH
         coords = np.concatenate([self._vertices, [start, goal]]) if nodes else self._vertices
         dt = time.perf_counter() - t0
@@ -240,43 +301,59 @@ class QueryPlanner:
         """Free tangent segments between usable convex vertices (None: no graph)."""
         return None if self._graph is None else len(self._graph[0])
 
-    def _dijkstra(self, start, goal):
-        """Dijkstra over the prepared graph plus the free tangent segments of start and
-        goal: (length, nodes in the paper's numbering)."""
-        from scipy.sparse import csr_matrix
-        from scipy.sparse.csgraph import dijkstra
-
+    def _lazy(self, start, goal, budget):
+        """The exact planner's lazy A* (:func:`gwac.planning.exact._astar`) for at most
+        ``budget`` settled nodes, without its walled-in-goal check (the graph finds that
+        as fast): (length, nodes), or None when it gave up."""
         st = self._static
-        X, Y, NB = st.VX, st.VY, st.VNB
-        m = len(X)
-        s, g = m, m + 1
-        allv = np.arange(m)
-        js, ws = _free_pairs(st, X, Y, NB, start, allv, None)
-        jg, wg = _free_pairs(st, X, Y, NB, goal, allv, None)
-        I, J, W = self._graph
-        ii = [I, np.full(len(js), s), np.full(len(jg), g)]
-        jj = [J, js, jg]
-        ww = [W, ws, wg]
-        from ..geometry.predicates import segments_free
+        p = st.packed
+        m = len(st.vidx) + 2
+        X = np.concatenate([st.VX, [start[0], goal[0]]])
+        Y = np.concatenate([st.VY, [start[1], goal[1]]])
+        isv = np.zeros(m, dtype=np.bool_)
+        isv[: m - 2] = True
+        nb = np.zeros((m, 4))
+        nb[: m - 2] = st.VNB
+        L, pred, _, exhausted = _astar(X, Y, isv, nb, m - 2, m - 1, p.V, p.off, p.bbox,
+                                       float(st.tol), *st.grid_args, st.use_grid,
+                                       min(m + 1, int(budget)), BLOCKER_CACHE)
+        if not np.isfinite(L):
+            return (math.inf, []) if exhausted else None
+        return self._finish(pred, m - 2, np.concatenate([self._vertices, [start, goal]]))
 
-        if segments_free(start[None], goal[None], st.packed, st.tol)[0]:
-            ii.append(np.array([s]))
-            jj.append(np.array([g]))
-            ww.append(np.array([max(float(np.hypot(*(goal - start))), 1e-300)]))
-        i, j, w = np.concatenate(ii), np.concatenate(jj), np.concatenate(ww)
-        A = csr_matrix((np.concatenate([w, w]), (np.concatenate([i, j]),
-                                                 np.concatenate([j, i]))), shape=(m + 2, m + 2))
-        dist, pred = dijkstra(A, directed=True, indices=s, return_predecessors=True)
-        if not np.isfinite(dist[g]):
-            return math.inf, []
-        path = [g]
+    def _finish(self, pred, s, coords):
+        """The path to the goal s + 1 from the start s through the kept vertices, from
+        the predecessors ``pred``: (length, nodes in the paper's numbering)."""
+        st = self._static
+        path = [s + 1]
         while path[-1] != s:
             path.append(int(pred[path[-1]]))
-        path = path[::-1]
         M = len(self._vertices)
-        nodes = [int(st.vidx[k]) if k < m else M + (k - m) for k in path]
-        pts = np.concatenate([self._vertices, [start, goal]])[nodes]
+        nodes = [int(st.vidx[k]) if k < s else M + (k - s) for k in path[::-1]]
+        pts = coords[nodes]
         return float(np.sum(np.hypot(*np.diff(pts, axis=0).T))), nodes
+
+    def _on_graph(self, start, goal):
+        """A* over the prepared graph plus the free tangent segments of start and goal:
+        (length, nodes in the paper's numbering)."""
+        from ..geometry.predicates import segments_free
+        from ._graph_kernels import _graph_astar
+
+        st = self._static
+        m = len(st.vidx)
+        js, ws = _point_edges(st, start)
+        jg, wg = _point_edges(st, goal)
+        gw = np.full(m, np.inf)
+        gw[jg] = wg
+        direct = math.inf
+        if segments_free(start[None], goal[None], st.packed, st.tol)[0]:
+            direct = max(float(np.hypot(*(goal - start))), 1e-300)
+        X = np.concatenate([st.VX, [start[0], goal[0]]])
+        Y = np.concatenate([st.VY, [start[1], goal[1]]])
+        dist, pred = _graph_astar(*self._csr, X, Y, js, ws, gw, direct)
+        if not np.isfinite(dist):
+            return math.inf, []
+        return self._finish(pred, m, np.concatenate([self._vertices, [start, goal]]))
 
 
 @dataclass(frozen=True)

@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from matplotlib.collections import PolyCollection
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch
@@ -147,12 +148,8 @@ def plot_scene(scenario: Scenario | Problem, ax=None, *, graph=None, node_number
     problem = prepare(scenario)
     scn = problem.scenario
     polys = graph.polygons if graph is not None else problem.polygons
-    for enl in polys:
-        artists.append(ax.add_patch(MPolygon(np.asarray(enl), closed=True, fc=ENLARGED_FACE,
-                                             ec=ENLARGED_EDGE, lw=1.0, zorder=1)))
-    for raw in scn.static_obstacles:
-        artists.append(ax.add_patch(MPolygon(np.asarray(raw), closed=True, fc=STATIC,
-                                             ec=STATIC, lw=0.8, zorder=2)))
+    artists += _polygons(ax, polys, ENLARGED_FACE, ENLARGED_EDGE, 1.0, 1)
+    artists += _polygons(ax, scn.static_obstacles, STATIC, STATIC, 0.8, 2)
     if moving:
         for k, obs in enumerate(scn.dynamic_obstacles):
             tr = track_of(obs)
@@ -187,6 +184,23 @@ def plot_scene(scenario: Scenario | Problem, ax=None, *, graph=None, node_number
     if legend:
         artists.append(_legend(ax, _scene_handles(scn, moving)))
     return artists
+
+
+#: ``plot_scene`` draws more pieces than this (an imported map) as one PolyCollection per
+#: kind (raw, enlarged) instead of one patch per piece.
+COLLECTION_MIN = 100
+
+
+def _polygons(ax, polys, fc, ec, lw: float, zorder: float) -> list:
+    """Filled polygons: one patch each, or one PolyCollection above :data:`COLLECTION_MIN`
+    of them (the same colours, line width and zorder; far faster for thousands)."""
+    if len(polys) <= COLLECTION_MIN:
+        return [ax.add_patch(MPolygon(np.asarray(p), closed=True, fc=fc, ec=ec, lw=lw,
+                                      zorder=zorder)) for p in polys]
+    coll = PolyCollection([np.asarray(p, dtype=float) for p in polys], closed=True,
+                          facecolors=fc, edgecolors=ec, linewidths=lw, zorder=zorder,
+                          joinstyle="miter", capstyle="butt")
+    return [ax.add_collection(coll, autolim=True)]
 
 
 def _obstacle_label(ax, scn, k: int, poly: np.ndarray):

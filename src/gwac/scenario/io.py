@@ -39,8 +39,12 @@ __all__ = [
 ]
 
 
-class _UniqueKeyLoader(yaml.SafeLoader):
+class _PyUniqueKeyLoader(yaml.SafeLoader):
     """A safe YAML loader that refuses duplicate keys (a silent overwrite hides typos)."""
+
+
+class _UniqueKeyLoader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):  # type: ignore[misc]
+    """The same with libyaml's parser where PyYAML has it (about 10 times faster)."""
 
 
 def _construct_mapping(loader: yaml.SafeLoader, node: yaml.MappingNode, deep: bool = False):
@@ -63,22 +67,34 @@ def _construct_mapping(loader: yaml.SafeLoader, node: yaml.MappingNode, deep: bo
     return mapping
 
 
-_UniqueKeyLoader.add_constructor(
-    yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping
-)
+for _loader in (_PyUniqueKeyLoader, _UniqueKeyLoader):
+    _loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+    # YAML 1.1 (PyYAML) reads 1e3 and 2E-5 as text; read them as numbers, as YAML 1.2 and
+    # JSON do.
+    _loader.add_implicit_resolver(
+        "tag:yaml.org,2002:float",
+        re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+        list("-+0123456789"),
+    )
 
 
-# YAML 1.1 (PyYAML) reads 1e3 and 2E-5 as text; read them as numbers, as YAML 1.2 and JSON do.
-_UniqueKeyLoader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
-    list("-+0123456789"),
-)
+def _load_yaml(text: str) -> Any:
+    """``text`` read by the fast loader; a syntax error is read again by the pure-Python one,
+    which accepts what it always accepted and words its errors as it always did."""
+    try:
+        return yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - safe loader subclass
+    except yaml.constructor.ConstructorError:
+        raise  # ours or SafeConstructor's: the same message and place from both loaders
+    except yaml.YAMLError:
+        if _UniqueKeyLoader.__mro__[1] is yaml.SafeLoader:
+            raise
+    return yaml.load(text, Loader=_PyUniqueKeyLoader)  # noqa: S506 - safe loader subclass
 
 
 def parse_text(text: str, kind: str) -> Any:
     """Parse scenario-like text: JSON or YAML (safe loader, duplicate keys refused, 1e3 read as
-    a number).
+    a number). YAML is read by libyaml's parser (``yaml.CSafeLoader``) where PyYAML has it,
+    with the pure-Python parser's messages for malformed text.
 
     Parameters
     ----------
@@ -105,7 +121,7 @@ def parse_text(text: str, kind: str) -> Any:
                 f"malformed JSON at line {exc.lineno}, column {exc.colno}: {exc.msg}"
             ) from None
     try:
-        return yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - safe loader subclass
+        return _load_yaml(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
