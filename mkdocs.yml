@@ -31,6 +31,7 @@ nav:
   - Command line: cli.md
   - File formats: format.md
   - Grid maps: maps.md
+  - Crowds: crowds.md
   - How it works:
       - The static phase: static-phase.md
       - The genetic planner: ga.md

@@ -342,7 +342,8 @@ def test_schema_is_json_schema_of_the_models(capsys):
     assert set(defs["Robot"]["properties"]) == {"start", "goal", "speed", "max_speed",
                                                 "sensor_range"}
     assert set(defs["Leg"]["properties"]) == {"velocity", "duration"}
-    assert set(defs["DynamicObstacle"]["properties"]) == {"shape", "start", "appear", "legs"}
+    assert set(defs["DynamicObstacle"]["properties"]) == {"shape", "start", "appear",
+                                                           "disappear", "legs"}
     assert set(defs["GAConfig"]["properties"]) >= {"population", "generations", "crossover"}
     for name, d in defs.items():
         if d.get("type") == "object":

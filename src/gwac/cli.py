@@ -485,6 +485,51 @@ def cmd_import_map(args) -> int:
     return EXIT_OK
 
 
+def cmd_import_crowd(args) -> int:
+    _check_out(args.out, (".yaml", ".yml", ".json"), "--out")
+    if args.template is None and (args.start is None or args.goal is None):
+        raise _Fail("--start and --goal are required without --template")
+    for flag, value in (("--dt", args.dt), ("--radius", args.radius), ("--speed", args.speed),
+                        ("--max-speed", args.max_speed), ("--sensor-range", args.sensor_range),
+                        ("--timeout", args.timeout)):
+        if value is not None and not (math.isfinite(value) and value > 0):
+            raise _Fail(f"{flag}: must be a finite number > 0 (got {value:g})")
+    if args.margin is not None and not (math.isfinite(args.margin) and args.margin >= 0):
+        raise _Fail(f"--margin: must be a finite number >= 0 (got {args.margin:g})")
+    if args.frame_step is not None and args.frame_step < 1:
+        raise _Fail(f"--frame-step: must be an integer >= 1 (got {args.frame_step})")
+    from .maps.crowd import crowd_scenario, load_crowd
+    from .scenario import save_scenario
+
+    template = _load(args.template) if args.template is not None else None
+    try:
+        crowd = load_crowd(args.file, dt=args.dt, frame_step=args.frame_step)
+    except OptionError as exc:  # --dt or --frame-step given for a CSV file
+        raise _Fail(str(exc).replace(": dt:", ": --dt:").replace(": frame_step:",
+                                                                ": --frame-step:")) from None
+    try:
+        win = crowd.window(args.t_from, args.t_to)
+    except OptionError as exc:
+        raise _Fail(f"--from/--to: {exc}") from None
+    scn = crowd_scenario(win, start=args.start, goal=args.goal, radius=args.radius,
+                         template=template, margin=args.margin, speed=args.speed,
+                         max_speed=args.max_speed, sensor_range=args.sensor_range,
+                         timeout_s=args.timeout)
+    with _writing(args.out):
+        save_scenario(scn, args.out)
+    skipped = (f" ({len(win.skipped)} skipped: fewer than 2 samples in the window)"
+               if win.skipped else "")
+    clock = (f", frame step {crowd.frame_step}, {crowd.dt:g} s per step"
+             if crowd.frame_step is not None else "")
+    x0, y0, x1, y1 = scn.world
+    n = len(win.ids)
+    _echo(args, f"wrote {args.out}: {n} pedestrian{'' if n == 1 else 's'} as moving "
+                f"obstacles{skipped}, "
+                f"window [{win.t_from:g}, {win.t_to:g}] s{clock}, at most "
+                f"{win.max_at_once()} at once, world {x1 - x0:g} x {y1 - y0:g} m")
+    return EXIT_OK
+
+
 def cmd_demo(args) -> int:
     from .demo import run_demo
 
@@ -651,6 +696,43 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--simplify", type=float, default=0.0, metavar="TOL",
                    help="merge boundary steps outward, moving the walls at most TOL metres "
                         "into free space (default 0: exact)")
+    p.add_argument("--quiet", action="store_true", help="print nothing but errors")
+
+    p = add("import-crowd", cmd_import_crowd,
+            "turn recorded pedestrian trajectories (ETH/UCY text, CSV t,id,x,y) into a scene")
+    p.add_argument("file", metavar="FILE",
+                   help="ETH/UCY text file (frame id x y ...), CSV t,id,x,y, or a bundled "
+                        "name (zara01)")
+    p.add_argument("--out", required=True, metavar="SCENE.yaml",
+                   help="scenario file to write (.yaml, .yml or .json)")
+    p.add_argument("--dt", type=float, metavar="S",
+                   help="seconds per frame step of a text file (default 0.4)")
+    p.add_argument("--frame-step", type=int, metavar="N",
+                   help="frame numbers per time step (default: the most common difference "
+                        "between consecutive frame numbers)")
+    p.add_argument("--from", type=float, dest="t_from", metavar="T0",
+                   help="start of the time window, s on the file's clock (scene time 0; "
+                        "default: the first sample)")
+    p.add_argument("--to", type=float, dest="t_to", metavar="T1",
+                   help="end of the time window, s (default: the last sample)")
+    p.add_argument("--radius", type=float, metavar="R",
+                   help="pedestrian body radius, m (default 0.25)")
+    p.add_argument("--template", metavar="SCENE",
+                   help="scene giving the world, static obstacles, margin and robot")
+    p.add_argument("--start", type=_point, metavar="X,Y",
+                   help="robot start (required without --template)")
+    p.add_argument("--goal", type=_point, metavar="X,Y",
+                   help="robot goal (required without --template)")
+    p.add_argument("--margin", type=float, metavar="M",
+                   help="robot radius plus clearance, m (default 0.3, or the template's)")
+    p.add_argument("--speed", type=float, metavar="V", help="robot cruise speed, m/s "
+                                                            "(default 1.0)")
+    p.add_argument("--max-speed", type=float, metavar="V",
+                   help="robot top speed, m/s (default 2.0)")
+    p.add_argument("--sensor-range", type=float, metavar="R",
+                   help="robot sensor range, m (default 6.0)")
+    p.add_argument("--timeout", type=float, metavar="S",
+                   help="planner.dynamic.timeout_s of the run, s (default 600)")
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
 
     p = add("demo", cmd_demo,

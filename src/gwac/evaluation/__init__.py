@@ -8,12 +8,13 @@ from __future__ import annotations
 from importlib import import_module
 from typing import Any
 
-from .audit import AuditReport, audit, audit_run, goal_tolerance
+from .audit import AuditReport, audit, audit_run, goal_tolerance, is_unavoidable
 
 _REFERENCE = ("Traversal", "time_optimal_traversal", "time_optimal_arrival",
               "forbidden_regions", "brute_force_arrival")
 
-__all__ = ["AuditReport", "audit", "audit_run", "goal_tolerance", *_REFERENCE]
+__all__ = ["AuditReport", "audit", "audit_run", "goal_tolerance", "is_unavoidable",
+           *_REFERENCE]
 
 
 def __getattr__(name: str) -> Any:

@@ -18,6 +18,17 @@ For a violating piece, the first instant the clearance drops below ``margin`` is
 analytically: the first time the relative segment enters the ``margin``-capsule of one of the
 shape's edges (the union of two discs and a rectangle).
 
+A moving obstacle is checked only while it exists, ``appear <= t < disappear``: the pieces are
+clipped to that interval (an obstacle that vanished before the robot got there is no
+violation).
+
+**Unavoidable** violations. One definition, used by the audit, the run file and the
+benchmarks: a violation against a moving obstacle is *unavoidable* when the obstacle appeared
+(at its ``appear`` time; at t = 0 when ``appear`` is 0) with the robot already closer than
+``margin`` (less the tolerance) to it, and the violation is the episode that starts at that
+instant. Every other violation (the same obstacle approached later, a static obstacle, the
+world, the goal) is avoidable. :func:`is_unavoidable` answers it for one violation.
+
 One tolerance, :func:`gwac.geometry.tolerance` of the world: a clearance of ``margin - tol`` or
 more passes (grazing at exactly ``margin`` is safe), and the robot may be up to ``tol`` outside
 the world rectangle. With ``margin <= tol`` (a point robot with no clearance) a piece violates
@@ -36,6 +47,8 @@ True
 >>> r = audit(scn, [[0, 1, 1.5], [8, 9, 1.5]])   # 0.5 m below: too close from x = 4 - 0.866
 >>> r.ok, r.violations[0]["what"], round(r.violations[0]["t"], 6), r.min_clearance
 (False, 'static', 2.133975, 0.5)
+>>> r.violations[0]["depth"], len(r.avoidable), len(r.unavoidable)
+(0.5, 1, 0)
 """
 
 from __future__ import annotations
@@ -51,7 +64,7 @@ from ..errors import OptionError
 from ..geometry.polygons import goal_tolerance, tolerance
 from ..scenario.motion import track_of
 
-__all__ = ["AuditReport", "audit", "audit_run", "goal_tolerance"]
+__all__ = ["AuditReport", "audit", "audit_run", "goal_tolerance", "is_unavoidable"]
 
 
 @dataclass(frozen=True)
@@ -80,14 +93,37 @@ class AuditReport:
           but the trajectory ends elsewhere: ``t`` is its end, ``index`` None, ``clearance``
           the distance from the goal).
         * ``clearance``: the smallest distance to the obstacle during the episode.
+        * ``depth`` (``"static"``, ``"dynamic"``, ``"world"``): how deep the episode went,
+          ``margin - clearance`` for an obstacle, ``-clearance`` (how far outside) for the
+          world.
+        * ``unavoidable`` (``"dynamic"`` only): True when the obstacle appeared with the
+          robot already inside its margin and this is the episode that starts at that
+          instant (see the module docstring); every other violation is avoidable.
     margin : float
         The margin that was required.
+
+    Notes
+    -----
+    :attr:`avoidable` and :attr:`unavoidable` are derived from ``violations`` (the
+    ``unavoidable`` flag of each), so they survive :meth:`to_dict` / :meth:`from_dict`; a
+    violation without the flag (a run file written before it existed) counts as avoidable.
+    ``ok`` still means no violation at all, avoidable or not.
     """
 
     ok: bool
     min_clearance: float
     violations: list[dict[str, Any]] = field(default_factory=list)
     margin: float = 0.0
+
+    @property
+    def unavoidable(self) -> list[dict[str, Any]]:
+        """The unavoidable violations (flag ``unavoidable`` true), in time order."""
+        return [v for v in self.violations if v.get("unavoidable", False)]
+
+    @property
+    def avoidable(self) -> list[dict[str, Any]]:
+        """Every other violation, in time order: the ones that count."""
+        return [v for v in self.violations if not v.get("unavoidable", False)]
 
     def to_dict(self) -> dict[str, Any]:
         """Plain data for the run file: ``{"ok", "min_clearance", "violations"}``
@@ -206,12 +242,14 @@ def _first_entry(a: np.ndarray, b: np.ndarray, ring: np.ndarray, geom, thr: floa
 
 
 def _episodes(pos: np.ndarray, bad: np.ndarray, rows: np.ndarray | None = None,
-              ) -> list[tuple[int, int]]:
+              clean_end: np.ndarray | None = None) -> list[tuple[int, int]]:
     """Maximal runs of violating pieces adjacent in time, as (first, last) indices.
 
     ``pos`` are the pieces' positions in their time line (adjacent pieces differ by one),
     ``bad`` flags the violating ones, ``rows`` (optional) the trajectory row of each piece:
-    a run also breaks where rows jump by more than one. Returns index pairs into ``pos``.
+    a run also breaks where rows jump by more than one, and after a piece whose end is clean
+    (``clean_end``, optional: the robot is outside the margin at the piece's last instant).
+    Returns index pairs into ``pos``.
     """
     idx = np.flatnonzero(bad)
     if len(idx) == 0:
@@ -220,6 +258,8 @@ def _episodes(pos: np.ndarray, bad: np.ndarray, rows: np.ndarray | None = None,
     gap = np.diff(p) > 1
     if rows is not None:
         gap |= np.diff(rows[idx]) > 1
+    if clean_end is not None:
+        gap |= clean_end[idx[:-1]]
     cuts = np.flatnonzero(gap)
     starts = np.concatenate([[idx[0]], idx[cuts + 1]])
     ends = np.concatenate([idx[cuts], [idx[-1]]])
@@ -257,6 +297,92 @@ def _too_close(lines, geoms, dist, thr):
     return shapely.intersects(lines, shrunk) & ~shapely.is_empty(shrunk)
 
 
+def _closer(rel, geom, thr: float) -> bool:
+    """True when the point ``rel`` (relative to the shape's reference point) is closer than
+    ``thr`` to ``geom`` (with ``thr <= 0``: inside the shape shrunk by ``-thr``), the test of
+    :func:`_too_close` for one point."""
+    pt = shapely.Point(float(rel[0]), float(rel[1]))
+    if thr > 0.0:
+        return bool(shapely.distance(pt, geom) < thr)
+    inner = shapely.buffer(geom, thr) if thr < 0 else geom
+    return bool(not inner.is_empty and shapely.intersects(pt, inner))
+
+
+def _position_at(traj: np.ndarray, t: float) -> np.ndarray | None:
+    """The robot's position at ``t`` on the first row interval that contains it (the one
+    the audit's time-ordered pieces meet first); None outside the trajectory's times."""
+    times = traj[:, 0]
+    for i in range(len(traj) - 1):
+        t0, t1 = times[i], times[i + 1]
+        if t0 <= t <= t1:
+            f = 0.0 if t1 <= t0 else (t - t0) / (t1 - t0)
+            return traj[i, 1:] + f * (traj[i + 1, 1:] - traj[i, 1:])
+    return None
+
+
+def is_unavoidable(scn, trajectory, violation: dict[str, Any]) -> bool:
+    """Whether one violation of :func:`audit` is unavoidable, by the one definition.
+
+    A violation is unavoidable when it is against a moving obstacle (``"what"`` is
+    ``"dynamic"``), the obstacle appeared (at its ``appear`` time; at t = 0 when ``appear`` is
+    0) with the robot already closer than ``margin`` less the audit's tolerance to its raw
+    shape, and the violation is the episode that starts at that instant (its ``"t"`` is the
+    ``appear`` time). Every other violation (static, world, goal, trajectory, or a moving
+    obstacle approached after it appeared) is avoidable. The audit sets each violation's
+    ``"unavoidable"`` flag with the same test; this function recomputes it from the scenario
+    and the trajectory (for violations read from elsewhere, e.g. an old run file).
+
+    Parameters
+    ----------
+    scn : Scenario
+        The scenario the trajectory was driven in.
+    trajectory : array_like, shape (k, 3)
+        Rows ``[t, x, y]``, as for :func:`audit`.
+    violation : dict
+        One of :attr:`AuditReport.violations` (``"what"``, ``"index"``, ``"t"`` are read).
+
+    Returns
+    -------
+    bool
+
+    Raises
+    ------
+    OptionError (a ValueError)
+        If ``trajectory`` is not a non-empty finite (k, 3) array.
+
+    Examples
+    --------
+    >>> from gwac.scenario import scenario_from_dict
+    >>> scn = scenario_from_dict({
+    ...     "version": 1, "world": [0, 0, 10, 10], "margin": 1.0,
+    ...     "robot": {"start": [1, 5], "goal": [9, 5], "speed": 1, "max_speed": 2,
+    ...               "sensor_range": 5},
+    ...     "dynamic_obstacles": [{"shape": [[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5],
+    ...                                      [-0.5, 0.5]], "start": [3, 5], "appear": 2}]})
+    >>> traj = [[0, 1, 5], [8, 9, 5]]              # at x = 3 when it appears there
+    >>> (v,) = audit(scn, traj).violations
+    >>> v["t"], v["unavoidable"], is_unavoidable(scn, traj, v)
+    (2.0, True, True)
+    """
+    traj = _as_trajectory(trajectory)
+    if violation.get("what") != "dynamic" or violation.get("index") is None:
+        return False
+    k = int(violation["index"])
+    if not 0 <= k < len(scn.dynamic_obstacles):
+        return False
+    tr = track_of(scn.dynamic_obstacles[k])
+    if not tr.appear < tr.disappear:
+        return False
+    t = float(violation["t"])
+    if abs(t - tr.appear) > 1e-9 * max(1.0, abs(tr.appear)):
+        return False
+    pos = _position_at(traj, tr.appear)
+    if pos is None:
+        return False
+    thr = float(scn.margin) - tolerance(scn.world)
+    return _closer(pos - tr.position(tr.appear), shapely.Polygon(tr.shape), thr)
+
+
 def audit(scn, trajectory, *, reached: bool = False) -> AuditReport:
     """Check an executed trajectory against the scenario's ground truth, exactly.
 
@@ -284,8 +410,11 @@ def audit(scn, trajectory, *, reached: bool = False) -> AuditReport:
 
     Notes
     -----
-    A moving obstacle is checked from its ``appear`` time on (including that instant) and
-    stands still after its last leg, forever. Equal consecutive times with the same place are
+    A moving obstacle is checked while it exists, from its ``appear`` time (including that
+    instant) until its ``disappear`` time (excluded; never without one); after its last leg
+    it stands still. Each violation says how deep it went (``depth``); a moving obstacle's
+    says whether it was ``unavoidable`` (the obstacle appeared with the robot already inside
+    its margin: :func:`is_unavoidable`). Equal consecutive times with the same place are
     allowed (a zero-length wait); rows are not required to be distinct.
     """
     traj = _as_trajectory(trajectory)
@@ -327,8 +456,9 @@ def audit(scn, trajectory, *, reached: bool = False) -> AuditReport:
                 tau = 0.0
             elif sb < -tol:
                 tau = min(tau, (-tol - sa) / (sb - sa))
+        wc = float(np.min(wclear[s0:s1 + 1]))
         violations.append({"t": float(ta[s0] + tau * (tb[s0] - ta[s0])), "what": "world",
-                           "index": None, "clearance": float(np.min(wclear[s0:s1 + 1]))})
+                           "index": None, "clearance": wc, "depth": -wc})
 
     # -- static obstacles: the robot's own segments, through an STRtree -----------------
     min_clearance = math.inf
@@ -356,19 +486,21 @@ def audit(scn, trajectory, *, reached: bool = False) -> AuditReport:
                 for s0, s1 in _episodes(np.arange(len(rows)), np.ones(len(rows), bool), rows):
                     i = int(rows[s0])
                     tau = _first_entry(A[i], B[i], ring, g, thr)
+                    ck = float(np.min(dk[s0:s1 + 1]))
                     violations.append({"t": float(ta[i] + tau * (tb[i] - ta[i])),
                                        "what": "static", "index": int(k),
-                                       "clearance": float(np.min(dk[s0:s1 + 1]))})
+                                       "clearance": ck, "depth": margin - ck})
 
     # -- moving obstacles: relative segments per (row interval x leg) piece --------------
     ok_time = dt >= 0
     pieces = []   # per obstacle: (rel_a, rel_b, lo, hi, row, shape)
-    for obs in scn.dynamic_obstacles:
-        tr = track_of(obs)
-        ends = np.append(tr.t0[1:], np.inf)
+    tracks = [track_of(obs) for obs in scn.dynamic_obstacles]
+    for tr in tracks:
+        # the pieces clipped to [appear, disappear): a piece must start before disappear
+        ends = np.minimum(np.append(tr.t0[1:], np.inf), tr.disappear)
         lo = np.maximum(ta[:, None], tr.t0[None, :])           # (n, legs): row-major order
         hi = np.minimum(tb[:, None], ends[None, :])            # = time order
-        keep = ok_time[:, None] & (hi >= lo)
+        keep = ok_time[:, None] & (hi >= lo) & (lo < tr.disappear)
         row, j = np.nonzero(keep)
         lo, hi = lo[row, j], hi[row, j]
         d = dt[row]
@@ -405,21 +537,33 @@ def audit(scn, trajectory, *, reached: bool = False) -> AuditReport:
             if len(dist):
                 min_clearance = min(min_clearance, float(np.min(dist)))
             bad = _too_close(lines, geoms, dist, thr)
+            # a violating piece whose last instant is clean ends its episode (the robot got
+            # out; coming back in on the next piece is a new episode)
+            ends_in = np.zeros(len(cand), dtype=bool)
+            if np.any(bad):
+                ends = shapely.points(rb[cand[bad]])
+                ends_in[bad] = _too_close(ends, geoms[bad],
+                                          shapely.distance(ends, geoms[bad]), thr)
             for k in np.unique(owner[cand[bad]]):
                 mine = owner[cand] == k
                 c, dk, bk = cand[mine], dist[mine], bad[mine]
                 # c is in time order; pieces adjacent in time are adjacent in the obstacle's
                 # piece list (consecutive positions) and do not skip a row
                 pos = c - np.searchsorted(owner, k)
-                for s0, s1 in _episodes(pos, bk, row_all[c]):
+                for s0, s1 in _episodes(pos, bk, row_all[c], ~ends_in[mine]):
                     p = int(c[s0])
                     g = shapes[k]
                     tau = _first_entry(ra[p], rb[p], rings[k], g, thr)
                     members = slice(s0, s1 + 1)
+                    ck = float(np.min(dk[members][bk[members]]))
+                    # the episode starts at the instant the obstacle appears, the robot
+                    # (relative start point ra) already too close: the one definition
+                    at_appear = lo_all[p] == tracks[k].appear and _closer(ra[p], g, thr)
                     violations.append({
                         "t": float(lo_all[p] + tau * (hi_all[p] - lo_all[p])),
                         "what": "dynamic", "index": int(k),
-                        "clearance": float(np.min(dk[members][bk[members]])),
+                        "clearance": ck, "depth": margin - ck,
+                        "unavoidable": bool(at_appear),
                     })
 
     # -- the end ------------------------------------------------------------------------

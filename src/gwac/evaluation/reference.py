@@ -39,10 +39,13 @@ Details that keep it exact:
   along the common edge of the forbidden polygons of two consecutive segments. Each polygon is
   extended by ``4 eps`` beyond its segment's ends (along the segment's line), so consecutive
   polygons overlap there; the same at ``s = 0`` (waiting at the start inside an obstacle).
-* After the last velocity change of every obstacle ``T_last`` nothing moves, so a feasible
-  traversal can always finish by ``T_last + L / speed``; forbidden polygons of the last,
-  endless leg are clipped at ``T_h = T_last + L / speed + 1`` and an arrival after ``T_h``
-  means *impossible* (``inf``).
+* An obstacle is an obstacle only while it exists, ``appear <= t < disappear``: its pieces
+  are clipped to that interval (after ``disappear`` it forbids nothing).
+* After the last change of every obstacle ``T_last`` (its last velocity change, or its
+  ``disappear`` time when it has one) nothing moves, so a feasible traversal can always
+  finish by ``T_last + L / speed``; forbidden polygons of the last, endless leg are clipped
+  at ``T_h = T_last + L / speed + 1`` and an arrival after ``T_h`` means *impossible*
+  (``inf``).
 * A non-convex enlarged shape (``offset`` enlargement of a non-convex obstacle) is replaced by
   its convex hull: conservative (the reference may then be later than the true optimum).
 
@@ -278,7 +281,7 @@ def forbidden_regions(scn, path):
     ----------
     scn : Scenario
         Robot cruise ``speed``, ``world`` (for the tolerance), ``margin``, ``enlarge`` mode and
-        the moving obstacles' legs.
+        the moving obstacles' legs (each clipped to ``[appear, disappear)``).
     path : array_like, shape (k, 2)
         The geometric path, from the robot's position at t = 0 (repeated consecutive points
         are dropped).
@@ -308,7 +311,7 @@ def forbidden_regions(scn, path):
     eps = tolerance(scn.world) / 8.0
     delta = 4.0 * eps
     tracks = [track_of(o) for o in scn.dynamic_obstacles]
-    t_last = max([0.0] + [tr.end for tr in tracks])
+    t_last = max([0.0] + [tr.last_change for tr in tracks])
     T_h = t_last + L / V + 1.0
     info = {"s": s, "L": L, "V": V, "T_h": T_h, "eps": eps, "path": P}
     verts: list[np.ndarray] = []
@@ -330,7 +333,11 @@ def forbidden_regions(scn, path):
     VV = np.zeros((O, J, 2))
     for k, (h, tr) in enumerate(zip(hps, tracks, strict=True)):
         HP[k, :len(h)] = h
-        T0[k, :len(tr.t0)] = tr.t0
+        # pieces that start before disappear; every later start time is the disappear time,
+        # so the last kept piece ends there and the rest are empty (inf: never disappears)
+        nk = int(np.count_nonzero(tr.t0 < tr.disappear))
+        T0[k, :nk] = tr.t0[:nk]
+        T0[k, nk:] = tr.disappear
         P0[k, :len(tr.t0)] = tr.p0
         VV[k, :len(tr.t0)] = tr.v
         EB[k, :2], EB[k, 2:] = Es[k].min(axis=0), Es[k].max(axis=0)
@@ -515,10 +522,12 @@ def brute_force_arrival(scn, path, dt: float, ds: float) -> float:
     obstacle moves at most ``h = m ds + vmax dt`` along a curve (``vmax`` that obstacle's top
     speed), so each instant of the step is within ``h / 2`` of the step's start or of its end.
     A lattice point is therefore free when the robot is at least ``h / 2`` from every existing
-    obstacle's enlarged shape (convex hull) — ``h`` in full in the step the obstacle appears —
-    and every lattice path is a truly safe motion: the lattice arrival is an upper bound of
-    the exact one, and tends to it as the steps shrink. Obstacle positions come from
-    :func:`gwac.scenario.motion.track_of`, point tests from shapely. Slow (meant for tests).
+    obstacle's enlarged shape (convex hull) — ``h`` in full in the step the obstacle appears
+    and in the step before it disappears (the obstacle is not there at the step's end to
+    cover the later half) — and every lattice path is a truly safe motion: the lattice
+    arrival is an upper bound of the exact one, and tends to it as the steps shrink.
+    Obstacle positions come from :func:`gwac.scenario.motion.track_of`, point tests from
+    shapely. Slow (meant for tests).
 
     Parameters
     ----------
@@ -555,7 +564,7 @@ def brute_force_arrival(scn, path, dt: float, ds: float) -> float:
     shapes = [shapely.Polygon(_convex_ccw(enlarge_polygon(o.shape, scn.margin, scn.enlarge)))
               for o in scn.dynamic_obstacles]
     h = [m * ds + float(np.max(np.hypot(*tr.v.T))) * dt for tr in tracks]
-    t_last = max([0.0] + [tr.end for tr in tracks])
+    t_last = max([0.0] + [tr.last_change for tr in tracks])
     T_h = t_last + L / V + 1.0
 
     def free(t):
@@ -563,7 +572,8 @@ def brute_force_arrival(scn, path, dt: float, ds: float) -> float:
         for tr, g, hk in zip(tracks, shapes, h, strict=True):
             if not tr.exists(t):
                 continue
-            need = hk if tr.appear > t - dt else hk / 2
+            edge = tr.appear > t - dt or tr.disappear <= t + dt * (1.0 + 1e-9)
+            need = hk if edge else hk / 2
             rel = shapely.points(pts - tr.position(t))
             ok &= shapely.distance(rel, g) >= need
         return ok

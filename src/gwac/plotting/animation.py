@@ -19,7 +19,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from ..online.run import Run
 from ..scenario.motion import track_of
 from ._style import EXECUTED, FIGSIZE, MOVING, MOVING_PATH, PLANNED
-from .figures import _made_in, _obstacle_label, _trajectory, plot_scene
+from .figures import _made_in, _obstacle_label, _path_points, _trajectory, plot_scene
 
 __all__ = ["animate_run", "describe_event", "AnimationError"]
 
@@ -86,8 +86,9 @@ def animate_run(run: Run, path: str | Path, *, frames: int | None = None,
                 progress: Callable[[int, int], Any] | None = None) -> Path:
     """Animate a run: GIF (Pillow) or MP4 (ffmpeg, when on PATH).
 
-    Shows the robot, its sensor circle, the moving obstacles at their ground-truth positions,
-    the path travelled, the latest decision as a caption and the clock.
+    Shows the robot, its sensor circle, the moving obstacles at their ground-truth positions
+    while they exist (from ``appear`` until ``disappear``), the path travelled, the latest
+    decision as a caption and the clock.
 
     Parameters
     ----------
@@ -136,8 +137,8 @@ def animate_run(run: Run, path: str | Path, *, frames: int | None = None,
     fig = Figure(figsize=FIGSIZE, dpi=dpi)
     ax = fig.add_subplot(1, 1, 1)
     plot_scene(problem, ax=ax, moving=False, legend=False, title=scn.name or "run")
-    for obs in scn.dynamic_obstacles:  # trajectories, faint
-        pts = track_of(obs).p0
+    for obs in scn.dynamic_obstacles:  # trajectories, faint (up to where they vanish)
+        pts = _path_points(track_of(obs))[0]
         ax.plot(pts[:, 0], pts[:, 1], color=MOVING_PATH, lw=0.8, alpha=0.5, zorder=3)
     plan = data.get("plan") or {}
     ppath = np.asarray(plan.get("path") or [], float).reshape(-1, 2)

@@ -114,9 +114,25 @@ def _scene_handles(scn, moving: bool = True) -> list:
         h.append(Patch(facecolor=MOVING, edgecolor=MOVING, label="moving obstacle (start)"))
         h.append(Line2D([], [], color=MOVING_PATH, lw=1.2, label="its trajectory"))
         h.append(Patch(facecolor="none", edgecolor=MOVING, ls="--", label="its end position"))
+        if any(o.disappear is not None for o in scn.dynamic_obstacles):
+            h.append(Line2D([], [], ls="", marker="x", mec=MOVING, mew=1.6, ms=7,
+                            label="where it vanishes"))
     h.append(Line2D([], [], ls="", marker="o", mfc=START, mec="black", ms=8, label="start"))
     h.append(Line2D([], [], ls="", marker="*", mfc=GOAL, mec="black", ms=12, label="goal"))
     return h
+
+
+def _path_points(tr) -> tuple[np.ndarray, np.ndarray]:
+    """The drawn trajectory of a track: the pieces' start points up to its ``disappear``
+    time, then the point where it vanishes (all of ``p0`` when it never does), and the
+    velocities of the pieces between them."""
+    if not np.isfinite(tr.disappear):
+        return tr.p0, tr.v
+    keep = int(np.count_nonzero(tr.t0 < tr.disappear))
+    pts = np.vstack([tr.p0[:keep], tr.position(tr.disappear)[None, :]])
+    if keep and np.array_equal(pts[-1], pts[-2]):      # vanishes where a piece starts
+        pts = pts[:-1]
+    return pts, tr.v[:max(len(pts) - 1, 0)]
 
 
 def plot_scene(scenario: Scenario | Problem, ax=None, *, graph=None, node_numbers: bool = False,
@@ -133,7 +149,8 @@ def plot_scene(scenario: Scenario | Problem, ax=None, *, graph=None, node_number
     node_numbers : bool
         Label every node with its paper number (1..N obstacle vertices, N+1 start, N+2 goal).
     moving : bool
-        Draw moving obstacles at their start positions and their trajectories (green).
+        Draw moving obstacles at their start positions and their trajectories (green); an
+        obstacle's trajectory ends where it disappears (``disappear``), marked with an x.
     legend : bool
         Add a legend.
     title : str, optional
@@ -153,12 +170,12 @@ def plot_scene(scenario: Scenario | Problem, ax=None, *, graph=None, node_number
     if moving:
         for k, obs in enumerate(scn.dynamic_obstacles):
             tr = track_of(obs)
-            pts = tr.p0
+            pts, vel = _path_points(tr)
             (line,) = ax.plot(pts[:, 0], pts[:, 1], color=MOVING_PATH, lw=1.2, zorder=3)
             artists.append(line)
             if len(pts) > 1:
                 # an arrow head on the last moving leg shows the direction
-                moving_legs = np.flatnonzero(np.hypot(*tr.v.T) > 0)
+                moving_legs = np.flatnonzero(np.hypot(*vel.T) > 0)
                 if len(moving_legs):
                     j = int(moving_legs[-1])
                     a, b = pts[j], pts[j + 1]
@@ -170,10 +187,13 @@ def plot_scene(scenario: Scenario | Problem, ax=None, *, graph=None, node_number
             artists.append(ax.add_patch(MPolygon(tr.polygon(tr.appear), closed=True,
                                                  fc=MOVING, ec=MOVING, lw=0.8, zorder=4)))
             artists.append(_obstacle_label(ax, scn, k, tr.polygon(tr.appear)))
-            if len(pts) > 1:  # where it comes to rest after its last leg
+            if len(pts) > 1:  # where it comes to rest after its last leg, or vanishes
                 artists.append(ax.add_patch(MPolygon(tr.shape + pts[-1], closed=True,
                                                      fc="none", ec=MOVING, lw=0.9, ls="--",
                                                      zorder=4)))
+            if np.isfinite(tr.disappear):
+                artists += ax.plot([pts[-1, 0]], [pts[-1, 1]], ls="", marker="x", mec=MOVING,
+                                   mew=1.6, ms=7, zorder=4.5)
     sx, sy = scn.robot.start
     gx, gy = scn.robot.goal
     artists += ax.plot([sx], [sy], ls="", marker="o", mfc=START, mec="black", ms=8, zorder=6)

@@ -130,13 +130,25 @@ class Leg(BaseModel):
 
 class DynamicObstacle(BaseModel):
     """A moving obstacle: ``shape`` around its reference point, which appears at ``start``
-    at time ``appear`` and then follows ``legs``; after the last leg it stands still."""
+    at time ``appear`` and then follows ``legs``; after the last leg it stands still. It
+    vanishes at time ``disappear`` when that is given (it exists for ``appear <= t <
+    disappear``); absent, it never does."""
 
     model_config = _CONFIG
     shape: Polygon
     start: Point
     appear: Annotated[float, Field(ge=0.0)] = 0.0
+    disappear: Annotated[float, Field(ge=0.0)] | None = Field(
+        None, description="time it vanishes, s, > appear (absent: never)")
     legs: list[Leg] = []
+
+    @model_validator(mode="after")
+    def _disappear_after_appear(self) -> DynamicObstacle:
+        if self.disappear is not None and self.disappear <= self.appear:
+            raise _Located(
+                f"must be > appear ({self.appear:g}), got {self.disappear:g}", ("disappear",)
+            )
+        return self
 
     @field_validator("shape")
     @classmethod

@@ -1,12 +1,15 @@
 """Ground-truth motion of moving obstacles: the legs of the scenario as timed pieces.
 
-An obstacle does not exist before ``appear``. From then its reference point moves from
-``start`` along its legs at constant velocity; after the last leg it stands still forever.
-The simulator uses this to produce what the robot senses; the audit uses it to check runs.
+An obstacle exists for ``appear <= t < disappear`` (``disappear`` is ``inf`` when the scenario
+gives none). From ``appear`` its reference point moves from ``start`` along its legs at
+constant velocity; after the last leg it stands still until it disappears (forever, without
+``disappear``). The simulator uses this to produce what the robot senses; the audit uses it to
+check runs.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,6 +27,9 @@ class Track:
     point is ``p0[k] + v[k] * (t - t0[k])``. The arrays are read-only. Tracks compare by
     identity (``eq=False``: element-wise array comparison has no single truth value).
 
+    The pieces describe the motion regardless of ``disappear``: the position methods answer
+    for any time, and :meth:`exists` / :meth:`exists_at` say whether the obstacle is there.
+
     Attributes
     ----------
     appear : float
@@ -36,6 +42,9 @@ class Track:
         Velocity during each piece (the last one is zero).
     shape : ndarray, shape (m, 2)
         The obstacle's polygon relative to its reference point.
+    disappear : float
+        Time it vanishes (it exists for ``appear <= t < disappear``); ``math.inf`` (the
+        default) when it never does.
     """
 
     appear: float
@@ -43,20 +52,28 @@ class Track:
     p0: np.ndarray
     v: np.ndarray
     shape: np.ndarray
+    disappear: float = math.inf
 
     def __post_init__(self):
         for name in ("t0", "p0", "v", "shape"):
             arr = np.array(getattr(self, name), dtype=float)
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
+        object.__setattr__(self, "disappear", float(self.disappear))
 
     @property
     def end(self) -> float:
         """Time from which the obstacle stands still forever (start of the last piece)."""
         return float(self.t0[-1])
 
+    @property
+    def last_change(self) -> float:
+        """Time after which the obstacle changes no more: its :attr:`disappear` time when it
+        has one, else :attr:`end`."""
+        return self.disappear if math.isfinite(self.disappear) else self.end
+
     def exists(self, t: float) -> bool:
-        """True once the obstacle has appeared.
+        """True while the obstacle is in the scene.
 
         Parameters
         ----------
@@ -66,9 +83,25 @@ class Track:
         Returns
         -------
         bool
-            ``t >= appear``.
+            ``appear <= t < disappear``.
         """
-        return t >= self.appear
+        return self.appear <= t < self.disappear
+
+    def exists_at(self, ts) -> np.ndarray:
+        """Vectorised :meth:`exists`.
+
+        Parameters
+        ----------
+        ts : array_like of float, shape (n,)
+            Times, s (a scalar is taken as one time).
+
+        Returns
+        -------
+        numpy.ndarray of bool, shape (n,)
+            ``appear <= ts < disappear``, element-wise.
+        """
+        ts = np.atleast_1d(np.asarray(ts, dtype=float))
+        return (ts >= self.appear) & (ts < self.disappear)
 
     def piece(self, t: float) -> int:
         """Index of the piece in force at time ``t`` (>= appear).
@@ -173,13 +206,14 @@ def track_of(obs: DynamicObstacle) -> Track:
     Parameters
     ----------
     obs : DynamicObstacle
-        Its ``appear`` time, ``start`` point, ``legs`` (legs of duration <= 0 are skipped)
-        and ``shape``.
+        Its ``appear`` time, ``start`` point, ``legs`` (legs of duration <= 0 are skipped),
+        ``shape`` and ``disappear`` time (None: never, ``math.inf``).
 
     Returns
     -------
     Track
-        One piece per leg, then a last piece standing still at the end of the legs.
+        One piece per leg, then a last piece standing still at the end of the legs (the
+        pieces are not cut at ``disappear``; :meth:`Track.exists` is).
     """
     t0 = [float(obs.appear)]
     p0 = [np.asarray(obs.start, dtype=float)]
@@ -198,4 +232,5 @@ def track_of(obs: DynamicObstacle) -> Track:
         p0=np.asarray(p0),
         v=np.asarray(v),
         shape=np.asarray(obs.shape, dtype=float),
+        disappear=math.inf if obs.disappear is None else float(obs.disappear),
     )
