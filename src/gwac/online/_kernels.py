@@ -46,74 +46,159 @@ def _clip(P, n, a, b, g, out):
 
 
 @njit(cache=True)
-def _forbidden(A, U, S, L, Q, V, TS, HN, HC, HOFF, t_lo, t_hi, maxv, ext):
-    """Forbidden (s, t) polygons of every route segment x obstacle.
+def _seg_point_dist(px, py, ax, ay, bx, by):
+    """Distance from point p to segment ab."""
+    ex = bx - ax
+    ey = by - ay
+    l2 = ex * ex + ey * ey
+    lam = 0.0
+    if l2 > 0.0:
+        lam = min(1.0, max(0.0, ((px - ax) * ex + (py - ay) * ey) / l2))
+    dx = px - ax - lam * ex
+    dy = py - ay - lam * ey
+    return math.sqrt(dx * dx + dy * dy)
+
+
+@njit(cache=True)
+def _apart(p0x, p0y, p1x, p1y, q0x, q0y, q1x, q1y, gap, eps_o, eps_d):
+    """True when segments p0p1 and q0q1 are surely more than ``gap`` apart: they cannot cross
+    (orientations beyond ``eps_o``) and every end is farther than ``gap + eps_d`` from the
+    other segment."""
+    ux = p1x - p0x
+    uy = p1y - p0y
+    wx = q1x - q0x
+    wy = q1y - q0y
+    o1 = ux * (q0y - p0y) - uy * (q0x - p0x)
+    o2 = ux * (q1y - p0y) - uy * (q1x - p0x)
+    o3 = wx * (p0y - q0y) - wy * (p0x - q0x)
+    o4 = wx * (p1y - q0y) - wy * (p1x - q0x)
+    if min(o1, o2) <= eps_o and max(o1, o2) >= -eps_o and min(o3, o4) <= eps_o and \
+            max(o3, o4) >= -eps_o:
+        return False  # they may cross
+    g = gap + eps_d
+    if _seg_point_dist(p0x, p0y, q0x, q0y, q1x, q1y) <= g:
+        return False
+    if _seg_point_dist(p1x, p1y, q0x, q0y, q1x, q1y) <= g:
+        return False
+    if _seg_point_dist(q0x, q0y, p0x, p0y, p1x, p1y) <= g:
+        return False
+    if _seg_point_dist(q1x, q1y, p0x, p0y, p1x, p1y) <= g:
+        return False
+    return True
+
+
+@njit(cache=True)
+def _forbidden(A, U, S, L, Q, V, TS, HN, HC, HOFF, reach, t_lo, t_hi, maxv, ext):
+    """Forbidden (s, t) polygons of every route segment x obstacle, the non-empty ones only.
 
     Segment i starts at A[i] with unit direction U[i], arc offset S[i], length L[i]; obstacle k
     is at Q[k] at time TS[k] with velocity V[k]; its hull half-planes are HN/HC[HOFF[k]:...].
+    Returns ``(polys, cnt, bb, obs)``: the polygons (segment-major, then obstacle order) with
+    at least 3 vertices, their vertex counts, bounding boxes (s_min, t_min, s_max, t_max) and
+    obstacle positions. ``reach[k]`` bounds the distance from obstacle k's reference point to
+    its hull (``inf``: unknown); a pair whose segment stays farther than that from the
+    obstacle's reference path over [t_lo, t_hi] has an empty region and is not clipped.
     """
     nseg = A.shape[0]
     nobs = Q.shape[0]
-    npoly = nseg * nobs
-    polys = np.zeros((npoly, maxv, 2))
-    cnt = np.zeros(npoly, dtype=np.int64)
-    bb = np.zeros((npoly, 4))
+    # the pairs that may have a region (the others are surely empty)
+    pair_i = np.empty(nseg * nobs, dtype=np.int64)
+    pair_k = np.empty(nseg * nobs, dtype=np.int64)
+    npair = 0
+    for i in range(nseg):
+        p0x = A[i, 0] - ext * U[i, 0]
+        p0y = A[i, 1] - ext * U[i, 1]
+        p1x = A[i, 0] + (L[i] + ext) * U[i, 0]
+        p1y = A[i, 1] + (L[i] + ext) * U[i, 1]
+        pxlo = min(p0x, p1x)
+        pxhi = max(p0x, p1x)
+        pylo = min(p0y, p1y)
+        pyhi = max(p0y, p1y)
+        for k in range(nobs):
+            if reach[k] < np.inf:
+                q0x = Q[k, 0] + V[k, 0] * (t_lo - TS[k])
+                q0y = Q[k, 1] + V[k, 1] * (t_lo - TS[k])
+                q1x = Q[k, 0] + V[k, 0] * (t_hi - TS[k])
+                q1y = Q[k, 1] + V[k, 1] * (t_hi - TS[k])
+                g = 2.0 * reach[k] + 1e-6 * (1.0 + abs(q0x) + abs(q0y) + abs(q1x) + abs(q1y)
+                                             + abs(pxlo) + abs(pxhi) + abs(pylo) + abs(pyhi))
+                if min(q0x, q1x) > pxhi + g or max(q0x, q1x) < pxlo - g or \
+                        min(q0y, q1y) > pyhi + g or max(q0y, q1y) < pylo - g:
+                    continue  # boxes apart
+                scale = 1.0 + abs(p0x) + abs(p0y) + abs(p1x) + abs(p1y) + abs(q0x) \
+                    + abs(q0y) + abs(q1x) + abs(q1y) + reach[k]
+                if scale < np.inf and _apart(p0x, p0y, p1x, p1y, q0x, q0y, q1x, q1y,
+                                             reach[k], 1e-9 * scale * scale, 1e-9 * scale):
+                    continue
+            pair_i[npair] = i
+            pair_k[npair] = k
+            npair += 1
+    polys = np.empty((npair, maxv, 2))
+    cnt = np.empty(npair, dtype=np.int64)
+    bb = np.empty((npair, 4))
+    obs = np.empty(npair, dtype=np.int64)
     b1 = np.empty((maxv, 2))
     b2 = np.empty((maxv, 2))
-    for i in range(nseg):
-        for k in range(nobs):
-            idx = i * nobs + k
-            # the segment, extended by EXT at both ends so that a robot standing at a route
-            # vertex (or at the route's start) is strictly inside, not on a clipping edge
-            b1[0, 0] = S[i] - ext
-            b1[0, 1] = t_lo
-            b1[1, 0] = S[i] + L[i] + ext
-            b1[1, 1] = t_lo
-            b1[2, 0] = S[i] + L[i] + ext
-            b1[2, 1] = t_hi
-            b1[3, 0] = S[i] - ext
-            b1[3, 1] = t_hi
-            n = 4
-            src = b1
-            dst = b2
-            for e in range(HOFF[k], HOFF[k + 1]):
-                nx = HN[e, 0]
-                ny = HN[e, 1]
-                a = nx * U[i, 0] + ny * U[i, 1]
-                b = -(nx * V[k, 0] + ny * V[k, 1])
-                g = HC[e] - (nx * (A[i, 0] - Q[k, 0]) + ny * (A[i, 1] - Q[k, 1])) + a * S[i] \
-                    + b * TS[k]
-                n = _clip(src, n, a, b, g, dst)
-                tmp = src
-                src = dst
-                dst = tmp
-                if n == 0:
-                    break
-            # store, dropping near-duplicate vertices
-            m = 0
-            for v in range(n):
-                x, y = src[v, 0], src[v, 1]
-                if m > 0 and abs(x - polys[idx, m - 1, 0]) < 1e-12 and \
-                        abs(y - polys[idx, m - 1, 1]) < 1e-12:
-                    continue
-                polys[idx, m, 0] = x
-                polys[idx, m, 1] = y
-                m += 1
-            if m > 1 and abs(polys[idx, 0, 0] - polys[idx, m - 1, 0]) < 1e-12 and \
-                    abs(polys[idx, 0, 1] - polys[idx, m - 1, 1]) < 1e-12:
-                m -= 1
-            cnt[idx] = m if m >= 3 else 0
-            if m >= 3:
-                bb[idx, 0] = polys[idx, 0, 0]
-                bb[idx, 1] = polys[idx, 0, 1]
-                bb[idx, 2] = polys[idx, 0, 0]
-                bb[idx, 3] = polys[idx, 0, 1]
-                for v in range(1, m):
-                    bb[idx, 0] = min(bb[idx, 0], polys[idx, v, 0])
-                    bb[idx, 1] = min(bb[idx, 1], polys[idx, v, 1])
-                    bb[idx, 2] = max(bb[idx, 2], polys[idx, v, 0])
-                    bb[idx, 3] = max(bb[idx, 3], polys[idx, v, 1])
-    return polys, cnt, bb
+    out = 0
+    for p in range(npair):
+        i = pair_i[p]
+        k = pair_k[p]
+        # the segment, extended by EXT at both ends so that a robot standing at a route
+        # vertex (or at the route's start) is strictly inside, not on a clipping edge
+        b1[0, 0] = S[i] - ext
+        b1[0, 1] = t_lo
+        b1[1, 0] = S[i] + L[i] + ext
+        b1[1, 1] = t_lo
+        b1[2, 0] = S[i] + L[i] + ext
+        b1[2, 1] = t_hi
+        b1[3, 0] = S[i] - ext
+        b1[3, 1] = t_hi
+        n = 4
+        src = b1
+        dst = b2
+        for e in range(HOFF[k], HOFF[k + 1]):
+            nx = HN[e, 0]
+            ny = HN[e, 1]
+            a = nx * U[i, 0] + ny * U[i, 1]
+            b = -(nx * V[k, 0] + ny * V[k, 1])
+            g = HC[e] - (nx * (A[i, 0] - Q[k, 0]) + ny * (A[i, 1] - Q[k, 1])) + a * S[i] \
+                + b * TS[k]
+            n = _clip(src, n, a, b, g, dst)
+            tmp = src
+            src = dst
+            dst = tmp
+            if n == 0:
+                break
+        # store, dropping near-duplicate vertices
+        m = 0
+        for v in range(n):
+            x, y = src[v, 0], src[v, 1]
+            if m > 0 and abs(x - polys[out, m - 1, 0]) < 1e-12 and \
+                    abs(y - polys[out, m - 1, 1]) < 1e-12:
+                continue
+            polys[out, m, 0] = x
+            polys[out, m, 1] = y
+            m += 1
+        if m > 1 and abs(polys[out, 0, 0] - polys[out, m - 1, 0]) < 1e-12 and \
+                abs(polys[out, 0, 1] - polys[out, m - 1, 1]) < 1e-12:
+            m -= 1
+        if m >= 3:
+            for v in range(m, maxv):  # the unused rows, as zeros
+                polys[out, v, 0] = 0.0
+                polys[out, v, 1] = 0.0
+            cnt[out] = m
+            obs[out] = k
+            bb[out, 0] = polys[out, 0, 0]
+            bb[out, 1] = polys[out, 0, 1]
+            bb[out, 2] = polys[out, 0, 0]
+            bb[out, 3] = polys[out, 0, 1]
+            for v in range(1, m):
+                bb[out, 0] = min(bb[out, 0], polys[out, v, 0])
+                bb[out, 1] = min(bb[out, 1], polys[out, v, 1])
+                bb[out, 2] = max(bb[out, 2], polys[out, v, 0])
+                bb[out, 3] = max(bb[out, 3], polys[out, v, 1])
+            out += 1
+    return polys[:out], cnt[:out], bb[:out], obs[:out]
 
 
 @njit(cache=True)

@@ -39,8 +39,9 @@ class DynamicContext:
     horizon: float = FOREVER
     backoff: float = 1e-3
     hulls: dict = field(default_factory=dict)
+    problem: Any = field(default=None, repr=False)
     _speeds: np.ndarray | None = None
-    _obs_cache: tuple | None = None
+    _obs_cache: Any = None
 
     @classmethod
     def from_problem(cls, scenario: Scenario | Problem) -> DynamicContext:

@@ -4,6 +4,7 @@ sensed obstacle's enlarged, slack-grown shape, under constant-velocity predictio
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,7 +23,7 @@ class ForbiddenMap:
 
     route: Route
     obstacles: list[int]
-    hp: list[tuple[np.ndarray, np.ndarray]]
+    hp: Sequence[tuple[np.ndarray, np.ndarray]]
     polys: np.ndarray
     cnt: np.ndarray
     bb: np.ndarray
@@ -45,6 +46,8 @@ class ForbiddenMap:
             Counter-clockwise vertices of its enlarged convex hull grown by the slack it was
             mapped with (see :meth:`DynamicContext.hull_hp`).
         """
+        if isinstance(self.hp, _HullSet):
+            return self.hp.vertices(k)
         return offset_vertices(*self.hp[k])
 
     def first_hit(self, knots: np.ndarray) -> tuple[float, float, int]:
@@ -125,7 +128,7 @@ class ForbiddenMap:
             Indices in ``scenario.dynamic_obstacles`` (values of :attr:`obstacles`), sorted.
         """
         hit = (self.cnt >= 3) & (self.bb[:, 1] < t_until)
-        return sorted({self.obstacles[int(k)] for k in self.obs_of[hit]})
+        return sorted({self.obstacles[int(k)] for k in np.unique(self.obs_of[hit])})
 
     def earliest_start(self, s_w: float, s_out: float, t_arr: float,
                        v: float) -> tuple[float, list[int]]:
@@ -172,14 +175,194 @@ def _slack(ctx: DynamicContext, ob: Sensed, vref: float) -> float:
     return ctx.period * (ob.speed + vref)
 
 
+class _HullSet(Sequence):
+    """``hp[k]``: the half-planes ``(n, c)`` of the obstacle at position ``k``, slack
+    included, read from the packed arrays (made on demand); their vertices are cached in
+    ``verts`` by (obstacle index, slack)."""
+
+    def __init__(self, HN, HC, HOFF, index=(), slack=(), verts=None):
+        self._n, self._c, self._off = HN, HC, HOFF
+        self._index, self._slack = index, slack
+        self._verts: dict = {} if verts is None else verts
+
+    def __len__(self) -> int:
+        return len(self._off) - 1
+
+    def __getitem__(self, k):
+        if isinstance(k, slice):
+            return [self[i] for i in range(*k.indices(len(self)))]
+        if k < 0:
+            k += len(self)
+        if not 0 <= k < len(self):
+            raise IndexError(k)
+        a, b = self._off[k], self._off[k + 1]
+        return self._n[a:b], self._c[a:b]
+
+    def vertices(self, k: int) -> np.ndarray:
+        key = (self._index[k], float(self._slack[k]))
+        v = self._verts.get(key)
+        if v is None:
+            v = offset_vertices(*self[k])
+            if len(self._verts) > 100_000:
+                self._verts.clear()
+            self._verts[key] = v
+        return v.copy()
+
+
+class _Cache:
+    """What :func:`forbidden_map` and :func:`_in_slack_ring` keep on the context between
+    calls (in ``ctx._obs_cache``).
+
+    The enlarged hulls (without slack) of the obstacles met so far, packed by obstacle index;
+    the arrays of the last list of sensed obstacles (recognised by the identity of its
+    :class:`Sensed` objects, which are kept alive here so that no identity is reused while
+    cached: a sensing that brings news makes new objects, and nothing changes a
+    :class:`Sensed` in place); the arrays of the last map's obstacle set (such a list and
+    its ``plain`` set).
+    """
+
+    def __init__(self):
+        self.where: dict[int, int] = {}
+        self.t_start = np.zeros(0, np.int64)
+        self.t_count = np.zeros(0, np.int64)
+        self.t_r0 = np.zeros(0)
+        self.t_r1 = np.zeros(0)
+        self.rowof: dict[int, int] = {}
+        self.N = np.zeros((0, 2))
+        self.C = np.zeros(0)
+        self.base_key = None
+        self.base = None
+        self.edges = None
+        self.reach = None
+        self.refs: list[Sensed] = []
+        self.fm_key = None
+        self.fm = None
+        self.fm_refs: list[Sensed] = []
+        self.verts: dict = {}
+
+    def hulls(self, ctx: DynamicContext, known: list[Sensed]) -> None:
+        """Pack the hulls of obstacles not seen before, with their reach: the hull grown by
+        slack ``d`` lies within ``r0 + d * r1`` of the reference point (tables by obstacle
+        index: first packed row, edge count, r0, r1)."""
+        new = [i for i in dict.fromkeys(o.index for o in known) if i not in self.where]
+        if not new:
+            return
+        by_index = {o.index: o for o in known}
+        size = len(self.C)
+        top = max(max(new) + 1, len(self.t_start))
+        grow = top - len(self.t_start)
+        if grow > 0:
+            self.t_start = np.concatenate([self.t_start, np.zeros(grow, np.int64)])
+            self.t_count = np.concatenate([self.t_count, np.zeros(grow, np.int64)])
+            self.t_r0 = np.concatenate([self.t_r0, np.full(grow, math.inf)])
+            self.t_r1 = np.concatenate([self.t_r1, np.full(grow, math.inf)])
+        parts_n, parts_c = [self.N], [self.C]
+        for i in new:
+            n, c = ctx.hull_hp(by_index[i], 0.0)
+            self.where[i] = size
+            self.t_start[i], self.t_count[i] = size, len(c)
+            self.t_r0[i], self.t_r1[i] = _reach(n, c)
+            parts_n.append(n)
+            parts_c.append(c)
+            size += len(c)
+        self.N = np.concatenate(parts_n)
+        self.C = np.concatenate(parts_c)
+
+    def arrays(self, ctx: DynamicContext, known: list[Sensed]):
+        """``(rows, counts, own, speeds, vref, Q, V, TS)`` of the list ``known``: the packed
+        rows of their hull edges, edge counts, the position in ``known`` of each edge, the
+        obstacles' speeds, the fastest one, their sensed positions, velocities and times.
+
+        Rebuilt when ``known`` holds other objects than last time; the rows of the objects
+        that were already there are copied from the previous arrays."""
+        key = tuple(map(id, known))
+        if key == self.base_key:
+            return self.base
+        n = len(known)
+        prev = np.fromiter((self.rowof.get(i, -1) for i in key), dtype=np.int64, count=n)
+        fresh = np.flatnonzero(prev < 0)
+        self.hulls(ctx, [known[i] for i in fresh])
+        idx = np.fromiter((o.index for o in known), dtype=np.int64, count=n)
+        starts, counts = self.t_start[idx], self.t_count[idx]
+        self.reach = (self.t_r0[idx], self.t_r1[idx])
+        own = np.repeat(np.arange(n, dtype=np.int64), counts)
+        first = np.zeros(n, dtype=np.int64)
+        first[1:] = np.cumsum(counts)[:-1]
+        rows = starts[own] + (np.arange(len(own), dtype=np.int64) - first[own])
+        speeds, Q, V, TS = np.empty(n), np.empty((n, 2)), np.empty((n, 2)), np.empty(n)
+        have = np.flatnonzero(prev >= 0)
+        if len(have):
+            _, _, _, speeds0, _, Q0, V0, TS0 = self.base
+            p = prev[have]
+            speeds[have], Q[have], V[have], TS[have] = speeds0[p], Q0[p], V0[p], TS0[p]
+        if len(fresh):
+            new = [known[i] for i in fresh]
+            speeds[fresh] = [o.speed for o in new]
+            Q[fresh] = np.array([o.q for o in new], dtype=float).reshape(-1, 2)
+            V[fresh] = np.array([o.v for o in new], dtype=float).reshape(-1, 2)
+            TS[fresh] = [o.t for o in new]
+        vref = float(speeds.max()) if n else 0.0
+        self.base = (rows, counts, own, speeds, vref, Q, V, TS)
+        self.edges = (self.N[rows], self.C[rows])
+        self.base_key = key
+        self.refs = list(known)
+        self.rowof = dict(zip(key, range(n), strict=True))
+        return self.base
+
+
+def _reach(n: np.ndarray, c: np.ndarray) -> tuple[float, float]:
+    """``(r0, r1)``: the hull ``n . x <= c + d`` (CCW edges, d >= 0) lies within
+    ``r0 + d * r1`` of the origin; ``inf`` when that cannot be told (fewer than 3 edges, a
+    vertex that is not a left turn, non-finite values)."""
+    if len(c) < 3:
+        return math.inf, math.inf
+    n0 = np.roll(n, 1, axis=0)
+    if not np.all(n0[:, 0] * n[:, 1] - n0[:, 1] * n[:, 0] > 1e-9):
+        return math.inf, math.inf
+    v0 = offset_vertices(n, c)
+    if not np.all(n @ v0.T <= c[:, None] + 1e-9 * (1.0 + np.abs(c[:, None]))):
+        return math.inf, math.inf  # not the polygon of its consecutive edges
+    w = offset_vertices(n, c + 1.0) - v0  # how far each vertex moves per unit of slack
+    r0 = float(np.max(np.hypot(v0[:, 0], v0[:, 1])))
+    r1 = float(np.max(np.hypot(w[:, 0], w[:, 1])))
+    if not (math.isfinite(r0) and math.isfinite(r1)):
+        return math.inf, math.inf
+    return r0, r1
+
+
+def _cache(ctx: DynamicContext) -> _Cache:
+    c = ctx._obs_cache
+    if not isinstance(c, _Cache):
+        c = _Cache()
+        ctx._obs_cache = c
+    return c
+
+
 def _in_slack_ring(ctx: DynamicContext, pos, known: list[Sensed], t0: float) -> set[int]:
     """Obstacles whose slack ring already holds the robot at ``pos``: they are taken without
-    slack, so the robot may move out of the ring."""
-    plain = set()
-    vref = max((o.speed for o in known), default=0.0)
-    for o in known:
-        n, c = ctx.hull_hp(o, _slack(ctx, o, vref))
-        if np.all(n @ (pos - o.position(t0)) < c - ctx.tol):
+    slack, so the robot may move out of the ring.
+
+    All obstacles at once; an obstacle whose test is within rounding of an edge is decided
+    by the exact per-obstacle product ``n @ (pos - position)``."""
+    if not known:
+        return set()
+    cache = _cache(ctx)
+    rows, counts, own, speeds, vref, Q, V, TS = cache.arrays(ctx, known)
+    slack = ctx.period * (speeds + vref)
+    X = pos - (Q + V * (t0 - TS)[:, None])
+    Xe = X[own]
+    HN, HC = cache.edges
+    lim = (HC + slack[own]) - ctx.tol
+    margin = lim - (HN[:, 0] * Xe[:, 0] + HN[:, 1] * Xe[:, 1])
+    band = 1e-12 * (1.0 + np.abs(Xe).sum(axis=1) + np.abs(lim))
+    n = len(known)
+    inside = np.bincount(own, weights=margin > band, minlength=n) == counts
+    outside = np.bincount(own, weights=margin < -band, minlength=n) > 0
+    plain = {known[k].index for k in np.flatnonzero(inside)}
+    for k in np.flatnonzero(~inside & ~outside):  # within rounding: as a single obstacle
+        o = known[k]
+        nk, ck = ctx.hull_hp(o, _slack(ctx, o, vref))
+        if np.all(nk @ (pos - o.position(t0)) < ck - ctx.tol):
             plain.add(o.index)
     return plain
 
@@ -209,40 +392,43 @@ def forbidden_map(ctx: DynamicContext, route: Route, known: list[Sensed], t0: fl
     Returns
     -------
     ForbiddenMap
+        Only the non-empty polygons are kept (segment by segment, in the order of
+        ``known``); an obstacle whose predicted path stays out of reach of a segment is not
+        mapped there.
     """
     plain = plain or set()
-    key = tuple((o.index, o.t, *np.asarray(o.q).tolist(), *np.asarray(o.v).tolist(),
-                 o.index in plain) for o in known)
-    cached = ctx._obs_cache
-    if cached is None or cached[0] != key:
-        vref = max((o.speed for o in known), default=0.0)
-        hp = [ctx.hull_hp(o, 0.0 if o.index in plain else _slack(ctx, o, vref)) for o in known]
+    cache = _cache(ctx)
+    key = (tuple(map(id, known)), frozenset(plain))
+    if key != cache.fm_key:
         if known:
-            HN = np.ascontiguousarray(np.concatenate([n for n, _ in hp]))
-            HC = np.ascontiguousarray(np.concatenate([c for _, c in hp]))
+            rows, counts, own, speeds, vref, Q, V, TS = cache.arrays(ctx, known)
+            pl = np.array([o.index in plain for o in known], dtype=bool)
+            slack = np.where(pl, 0.0, ctx.period * (speeds + vref))
+            HN = np.ascontiguousarray(cache.edges[0])
+            HC = np.ascontiguousarray(cache.edges[1] + slack[own])
             HOFF = np.zeros(len(known) + 1, dtype=np.int64)
-            HOFF[1:] = np.cumsum([len(c) for _, c in hp])
-            Q = np.ascontiguousarray([o.q for o in known], dtype=float)
-            V = np.ascontiguousarray([o.v for o in known], dtype=float)
-            TS = np.ascontiguousarray([o.t for o in known], dtype=float)
-            maxv = 4 + int(max(len(c) for _, c in hp)) + 4
-            arrays = (HN, HC, HOFF, Q, V, TS, maxv)
+            HOFF[1:] = np.cumsum(counts)
+            maxv = 4 + int(counts.max()) + 4
+            r0, r1 = cache.reach
+            with np.errstate(invalid="ignore"):  # inf * 0: unknown reach, never skipped
+                reach = (r0 + slack * r1) * (1.0 + 1e-9) + 1e-9
+            reach = np.ascontiguousarray(np.where(np.isnan(reach), np.inf, reach))
+            hp = _HullSet(HN, HC, HOFF, [o.index for o in known], slack, cache.verts)
+            arrays = (HN, HC, HOFF, reach, Q, V, TS, maxv)
         else:
-            arrays = None
-        cached = (key, hp, arrays)
-        ctx._obs_cache = cached
-    _, hp, arrays = cached
+            hp, arrays = _HullSet(np.zeros((0, 2)), np.zeros(0), np.zeros(1, np.int64)), None
+        cache.fm = (hp, arrays)
+        cache.fm_key = key
+        cache.fm_refs = list(known)  # no identity of the key is reused while it is cached
+    hp, arrays = cache.fm
     A, U, S, L = route.segments()
-    nobs = len(known)
     t_hi = t0 + ctx.horizon
-    if nobs == 0 or len(L) == 0:
+    obstacles = [o.index for o in known]
+    if not known or len(L) == 0:
         z = np.zeros((0, 4, 2))
-        return ForbiddenMap(route, [o.index for o in known], hp, z,
-                            np.zeros(0, np.int64), np.zeros((0, 4)), np.zeros(0, np.int64),
-                            t0, t_hi, 4)
-    HN, HC, HOFF, Q, V, TS, maxv = arrays
-    polys, cnt, bb = _forbidden(A, U, S, L, Q, V, TS, HN, HC, HOFF, float(t0), float(t_hi),
-                                maxv, SEG_EXT)
-    obs_of = np.tile(np.arange(nobs, dtype=np.int64), len(L))
-    return ForbiddenMap(route, [o.index for o in known], hp, polys, cnt, bb, obs_of,
-                        t0, t_hi, maxv)
+        return ForbiddenMap(route, obstacles, hp, z, np.zeros(0, np.int64), np.zeros((0, 4)),
+                            np.zeros(0, np.int64), t0, t_hi, 4)
+    HN, HC, HOFF, reach, Q, V, TS, maxv = arrays
+    polys, cnt, bb, obs_of = _forbidden(A, U, S, L, Q, V, TS, HN, HC, HOFF, reach, float(t0),
+                                        float(t_hi), maxv, SEG_EXT)
+    return ForbiddenMap(route, obstacles, hp, polys, cnt, bb, obs_of, t0, t_hi, maxv)

@@ -1,5 +1,18 @@
 """Ground truth and what the robot senses of it: moving obstacles within ``sensor_range``
-(any part of the raw shape), at the sensing instants."""
+(any part of the raw shape), at the sensing instants.
+
+Vectorised over the obstacles: all tracks' pieces are packed into arrays once (per-obstacle
+offsets), the piece in force at every (instant, obstacle) is found with one ``searchsorted``
+over integer keys (exact: times are compared through their rank among the pieces' start
+times, no arithmetic on them), and the distance test uses each shape's bounding circle around
+its reference point: only the pairs whose circle straddles the sensor range get the exact
+polygon distance (the same arithmetic as a per-obstacle computation, batched per vertex count).
+
+An obstacle exists for ``appear <= t < disappear``. One that is in view at a sensing and gone
+at the next (it disappeared, or left the range and disappeared before that sensing) is
+forgotten: removed from :attr:`_World.known`. One that disappears out of view stays known (the
+robot cannot tell).
+"""
 
 from __future__ import annotations
 
@@ -9,22 +22,29 @@ from ..scenario.motion import track_of
 from .kinds import EventKind
 from .route import Sensed
 
+#: instants examined per batch by :meth:`_World.first_change` (it stops at the first batch
+#: with news); the last size repeats
+_BATCHES = (4, 16, 64, 256)
+
 
 def _dist_to_polygons(R: np.ndarray, Pk: np.ndarray, shape: np.ndarray) -> np.ndarray:
     """Distance from robot points R (n, 2) to the polygon ``shape`` placed at Pk (n, 2)."""
-    r = R - Pk
-    a = shape
-    b = np.roll(shape, -1, axis=0)
-    e = b - a
-    l2 = np.einsum("ij,ij->i", e, e)
-    rx = r[:, None, :] - a[None, :, :]
-    lam = np.clip(np.einsum("nij,ij->ni", rx, e) / np.where(l2 > 0, l2, 1.0), 0.0, 1.0)
-    d = rx - lam[..., None] * e[None, :, :]
-    dist = np.sqrt(np.einsum("nij,nij->ni", d, d)).min(axis=1)
-    # crossing-number inside test
+    return _dist_batched(R - Pk, np.broadcast_to(shape, (len(R), *shape.shape)))
+
+
+def _dist_batched(r: np.ndarray, A: np.ndarray) -> np.ndarray:
+    """Distance from points ``r`` (p, 2) to polygons ``A`` (p, m, 2), both relative to the
+    polygons' reference points; 0 inside (crossing-number test)."""
+    B = np.roll(A, -1, axis=1)
+    E = B - A
+    l2 = np.einsum("pij,pij->pi", E, E)
+    rx = r[:, None, :] - A
+    lam = np.clip(np.einsum("pij,pij->pi", rx, E) / np.where(l2 > 0, l2, 1.0), 0.0, 1.0)
+    d = rx - lam[..., None] * E
+    dist = np.sqrt(np.einsum("pij,pij->pi", d, d)).min(axis=1)
     x, y = r[:, 0:1], r[:, 1:2]
-    yi, yj = a[None, :, 1], b[None, :, 1]
-    xi, xj = a[None, :, 0], b[None, :, 0]
+    yi, yj = A[:, :, 1], B[:, :, 1]
+    xi, xj = A[:, :, 0], B[:, :, 0]
     cond = (yi > y) != (yj > y)
     with np.errstate(divide="ignore", invalid="ignore"):
         xc = xi + (y - yi) * (xj - xi) / (yj - yi)
@@ -33,68 +53,273 @@ def _dist_to_polygons(R: np.ndarray, Pk: np.ndarray, shape: np.ndarray) -> np.nd
 
 
 class _World:
-    """Ground truth and what the robot has sensed of it."""
+    """Ground truth and what the robot has sensed of it.
+
+    Attributes
+    ----------
+    tracks : list of Track
+        The obstacles' ground-truth motion, in scenario order.
+    shapes : list of numpy.ndarray
+        Their raw shapes around the reference point.
+    R : float
+        The sensor range, m.
+    known : dict of int to Sensed
+        What the robot knows, by obstacle index.
+    in_view : set of int
+        The obstacles in view at the last sensing.
+
+    :meth:`sense` writes :attr:`known` and :attr:`in_view` and keeps array copies of them in
+    step; a change from outside is noticed when it changes their sizes (or replaces the
+    dict), so replace entries only through :meth:`sense`.
+    """
 
     def __init__(self, scn):
-        self.tracks = [track_of(o) for o in scn.dynamic_obstacles]
-        self.shapes = [np.asarray(o.shape, dtype=float) for o in scn.dynamic_obstacles]
+        obs = scn.dynamic_obstacles
+        self.tracks = [track_of(o) for o in obs]
+        self.shapes = [np.asarray(o.shape, dtype=float) for o in obs]
         self.R = float(scn.robot.sensor_range)
         self.known: dict[int, Sensed] = {}
         self.in_view: set[int] = set()
+        K = len(self.tracks)
+        self._K = K
+        self._appear = np.array([tr.appear for tr in self.tracks], dtype=float)
+        self._disappear = np.array([tr.disappear for tr in self.tracks], dtype=float)
+        counts = np.array([len(tr.t0) for tr in self.tracks], dtype=np.int64)
+        self._off = np.zeros(K + 1, dtype=np.int64)
+        self._off[1:] = np.cumsum(counts)
+        if K:
+            self._T0 = np.concatenate([tr.t0 for tr in self.tracks])
+            self._P0 = np.concatenate([tr.p0 for tr in self.tracks])
+            self._V = np.concatenate([tr.v for tr in self.tracks])
+        else:
+            self._T0, self._P0, self._V = np.zeros(0), np.zeros((0, 2)), np.zeros((0, 2))
+        # piece k of obstacle j gets the key j * M + rank(t0), increasing over the packing
+        self._U = np.unique(self._T0)
+        self._M = len(self._U) + 1
+        owner = np.repeat(np.arange(K, dtype=np.int64), counts)
+        self._keys = owner * self._M + np.searchsorted(self._U, self._T0)
+        self._first = self._off[:-1]
+        self._last = self._off[1:] - 1
+        self._rad = np.array([float(np.sqrt(np.einsum("ij,ij->i", s, s)).max())
+                              for s in self.shapes]) if K else np.zeros(0)
+        self._nv = np.array([len(s) for s in self.shapes], dtype=np.int64)
+        # the shapes of each vertex count, stacked (row of obstacle j: _row[j])
+        self._stack: dict[int, np.ndarray] = {}
+        self._row = np.zeros(K, dtype=np.int64)
+        for m in np.unique(self._nv):
+            ks = np.flatnonzero(self._nv == m)
+            self._stack[int(m)] = np.stack([self.shapes[k] for k in ks])
+            self._row[ks] = np.arange(len(ks))
+        # what the robot knows, as arrays (kept in step with known and in_view by sense)
+        self._iv = np.zeros(K, dtype=bool)
+        self._has = np.zeros(K, dtype=bool)
+        self._kv = np.zeros((K, 2))
+        self._sync()
+        # the bounding-circle test decides alone outside this band around the range
+        self._eps = 1e-9 * (1.0 + self.R + (float(self._rad.max()) if K else 0.0))
 
+    # -- ground truth
     def true_state(self, k: int, ts: np.ndarray):
-        tr = self.tracks[k]
-        idx = np.clip(np.searchsorted(tr.t0, ts, side="right") - 1, 0, len(tr.t0) - 1)
-        dt = np.maximum(ts - tr.t0[idx], 0.0)
-        pos = tr.p0[idx] + tr.v[idx] * dt[:, None]
-        vel = tr.v[idx]
-        exists = ts >= tr.appear
+        """Position, velocity and existence of obstacle ``k`` at the instants ``ts``.
+
+        Parameters
+        ----------
+        k : int
+            Obstacle index.
+        ts : numpy.ndarray, shape (n,)
+            Times, s.
+
+        Returns
+        -------
+        pos, vel : numpy.ndarray, shape (n, 2)
+        exists : numpy.ndarray of bool, shape (n,)
+            ``appear <= t < disappear``.
+        """
+        pos, vel, exists = self._states(np.asarray(ts, dtype=float), np.array([k]))
+        return pos[:, 0], vel[:, 0], exists[:, 0]
+
+    def _states(self, ts: np.ndarray, ks: np.ndarray):
+        """Positions, velocities (n, g, 2) and existence (n, g) of obstacles ``ks`` at ``ts``."""
+        rq = np.searchsorted(self._U, ts, side="right")  # how many piece starts are <= t
+        q = ks[None, :] * self._M + rq[:, None]
+        g = np.searchsorted(self._keys, q, side="left") - 1  # last piece starting <= t
+        g = np.clip(g, self._first[ks][None, :], self._last[ks][None, :])
+        dt = np.maximum(ts[:, None] - self._T0[g], 0.0)
+        vel = self._V[g]
+        pos = self._P0[g] + vel * dt[..., None]
+        t = ts[:, None]
+        exists = (t >= self._appear[ks][None, :]) & (t < self._disappear[ks][None, :])
         return pos, vel, exists
 
+    def _near(self, robot: np.ndarray, pos: np.ndarray, exists: np.ndarray,
+              ks: np.ndarray) -> np.ndarray:
+        """(n, g) bool: obstacle ``ks[j]`` placed at ``pos[i, j]`` exists and some part of it
+        is within the range of ``robot[i]``."""
+        r = robot[:, None, :] - pos
+        cd = np.sqrt(r[..., 0] * r[..., 0] + r[..., 1] * r[..., 1])
+        rad = self._rad[ks][None, :]
+        near = exists & (cd + rad <= self.R - self._eps)
+        amb = exists & ~near & (cd - rad <= self.R + self._eps)
+        ii, jj = np.nonzero(amb)
+        if len(ii):
+            kk = ks[jj]
+            nv = self._nv[kk]
+            for m in np.unique(nv):
+                sel = np.flatnonzero(nv == m)
+                A = self._stack[int(m)][self._row[kk[sel]]]
+                d = _dist_batched(r[ii[sel], jj[sel]], A)
+                near[ii[sel], jj[sel]] = d <= self.R
+        return near
+
+    def view_all(self, ts: np.ndarray, robot: np.ndarray, ks: np.ndarray | None = None):
+        """What sensing would see at the instants ``ts`` from ``robot``, for all obstacles (or
+        those of ``ks``).
+
+        Parameters
+        ----------
+        ts : numpy.ndarray, shape (n,)
+            Instants, s.
+        robot : numpy.ndarray, shape (n, 2)
+            The robot's position at each instant.
+        ks : numpy.ndarray of int, optional
+            Obstacle indices (default all, in order).
+
+        Returns
+        -------
+        near : numpy.ndarray of bool, shape (n, g)
+            In view: it exists and some part of it is within ``sensor_range``.
+        vel, pos : numpy.ndarray, shape (n, g, 2)
+            Its true velocity and reference point.
+        """
+        ts = np.asarray(ts, dtype=float)
+        ks = np.arange(self._K) if ks is None else np.asarray(ks, dtype=np.int64)
+        pos, vel, exists = self._states(ts, ks)
+        return self._near(np.asarray(robot, dtype=float), pos, exists, ks), vel, pos
+
     def view(self, ts: np.ndarray, robot: np.ndarray):
-        """Per obstacle: (in view?, velocity, position) at the instants ``ts``."""
-        out = []
-        for k in range(len(self.tracks)):
-            pos, vel, exists = self.true_state(k, ts)
-            near = np.zeros(len(ts), dtype=bool)
-            if exists.any():
-                d = _dist_to_polygons(robot[exists], pos[exists], self.shapes[k])
-                near[exists] = d <= self.R
-            out.append((near, vel, pos))
-        return out
+        """Per obstacle: (in view?, velocity, position) at the instants ``ts``.
+
+        Parameters
+        ----------
+        ts : numpy.ndarray, shape (n,)
+            Instants, s.
+        robot : numpy.ndarray, shape (n, 2)
+            The robot's position at each instant.
+
+        Returns
+        -------
+        list of tuple
+            For every obstacle, ``(near (n,), vel (n, 2), pos (n, 2))``
+            (see :meth:`view_all`).
+        """
+        near, vel, pos = self.view_all(ts, robot)
+        return [(near[:, k], vel[:, k], pos[:, k]) for k in range(self._K)]
+
+    def _mirrors(self):
+        """``(in view, known, known velocity)`` as arrays over all obstacles, rebuilt from
+        :attr:`in_view` and :attr:`known` when those were changed from outside."""
+        if (self._mirror_of is not self.known or len(self.known) != self._n_known
+                or len(self.in_view) != self._n_view):
+            self._iv[:] = False
+            self._iv[list(self.in_view)] = True
+            self._has[:] = False
+            for k, kn in self.known.items():
+                self._has[k] = True
+                self._kv[k] = kn.v
+            self._sync()
+        return self._iv, self._has, self._kv
+
+    def _sync(self) -> None:
+        self._mirror_of = self.known
+        self._n_known = len(self.known)
+        self._n_view = len(self.in_view)
 
     def first_change(self, ts: np.ndarray, robot: np.ndarray) -> int:
-        """Index of the first instant at which sensing brings something new (-1: none)."""
-        first = len(ts)
-        for k, (near, vel, _) in enumerate(self.view(ts, robot)):
-            was = k in self.in_view
-            kn = self.known.get(k)
-            change = near != was
-            if kn is not None:
-                change |= near & np.any(vel != kn.v[None, :], axis=1)
-            hit = np.flatnonzero(change)
+        """Index of the first instant at which sensing brings something new (-1: none).
+
+        News is an obstacle coming into view, leaving it (also by disappearing), or in view
+        with a velocity that is not the one the robot knows.
+
+        Parameters
+        ----------
+        ts : numpy.ndarray, shape (n,)
+            Instants, s, increasing.
+        robot : numpy.ndarray, shape (n, 2)
+            The robot's position at each instant.
+
+        Returns
+        -------
+        int
+            Index into ``ts``, -1 when none of them brings news.
+        """
+        ts = np.asarray(ts, dtype=float)
+        robot = np.asarray(robot, dtype=float)
+        n = len(ts)
+        if n == 0 or self._K == 0:
+            return -1
+        iv, has, kv = self._mirrors()
+        alive = (self._appear <= ts[-1]) & (self._disappear > ts[0])
+        ks = np.flatnonzero(alive | iv)
+        if len(ks) == 0:
+            return -1
+        was, has, kv = iv[ks], has[ks], kv[ks]
+        i0, b = 0, 0
+        while i0 < n:
+            i1 = min(n, i0 + _BATCHES[min(b, len(_BATCHES) - 1)])
+            b += 1
+            near, vel, _ = self.view_all(ts[i0:i1], robot[i0:i1], ks)
+            change = near != was[None, :]
+            change |= near & has[None, :] & np.any(vel != kv[None, :, :], axis=2)
+            hit = np.flatnonzero(change.any(axis=1))
             if len(hit):
-                first = min(first, int(hit[0]))
-        return -1 if first == len(ts) else first
+                return i0 + int(hit[0])
+            i0 = i1
+        return -1
 
     def sense(self, t: float, robot_xy: np.ndarray) -> list[dict]:
-        """Apply a sensing at time ``t``; returns its ``detect`` events (without ``t``)."""
+        """Apply a sensing at time ``t``; returns its ``detect`` events (without ``t``).
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+        robot_xy : numpy.ndarray, shape (2,)
+            The robot's position.
+
+        Returns
+        -------
+        list of dict
+            A ``detect`` event per obstacle coming into view, by obstacle index.
+        """
         events: list[dict] = []
-        ts = np.array([t])
-        for k, (near, vel, pos) in enumerate(self.view(ts, robot_xy[None, :])):
-            if near[0]:
-                v = vel[0].copy()
-                kn = self.known.get(k)
-                if k not in self.in_view:
-                    events.append({"kind": EventKind.DETECT, "obstacle": k})
-                if kn is None or np.any(v != kn.v) or k not in self.in_view:
-                    # seen standing still since: kept while it stands at the same place
-                    same = (kn is not None and kn.stopped and not np.any(v)
-                            and np.array_equal(pos[0], kn.q))
-                    stopped = kn.stopped_since if same else t
-                    self.known[k] = Sensed(k, t, pos[0].copy(), v, self.shapes[k],
-                                           stopped_since=stopped if not np.any(v) else None)
-                self.in_view.add(k)
-            else:
-                self.in_view.discard(k)
+        if self._K == 0:
+            return events
+        ts = np.array([float(t)])
+        ks = np.arange(self._K)
+        pos, vel, exists = self._states(ts, ks)
+        near = self._near(np.asarray(robot_xy, dtype=float)[None, :], pos, exists, ks)[0]
+        pos, vel, exists = pos[0], vel[0], exists[0]
+        was, has, kv = self._mirrors()  # read before they are updated below
+        # in view at the last sensing and gone now: the robot sees it vanish, forgets it
+        for k in map(int, np.flatnonzero(was & ~near & ~exists)):
+            self.known.pop(k, None)
+            self._has[k] = False
+        new = near & ~was
+        upd = near & (~has | np.any(vel != kv, axis=1) | ~was)
+        events = [{"kind": EventKind.DETECT, "obstacle": int(k)} for k in np.flatnonzero(new)]
+        for k in map(int, np.flatnonzero(upd)):
+            v = vel[k].copy()
+            kn = self.known.get(k)
+            # seen standing still since: kept while it stands at the same place
+            same = (kn is not None and kn.stopped and not np.any(v)
+                    and np.array_equal(pos[k], kn.q))
+            stopped = kn.stopped_since if same else t
+            self.known[k] = Sensed(k, t, pos[k].copy(), v, self.shapes[k],
+                                   stopped_since=stopped if not np.any(v) else None)
+            self._has[k] = True
+            self._kv[k] = v
+        self.in_view.clear()
+        self.in_view.update(map(int, np.flatnonzero(near)))
+        self._iv[:] = near
+        self._sync()
         return events
