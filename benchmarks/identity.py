@@ -318,14 +318,27 @@ def _run_summary(data: dict) -> str:
             + ("-" if arrival is None else f"{arrival} s"))
 
 
-def compare(dir_a: Path, dir_b: Path, shown: int = 5) -> int:
-    """Report every difference between two recordings; 0 when identical, else 1."""
+def _drop_keys(data: Any, keys: frozenset[str]) -> Any:
+    """``data`` without the dict keys ``keys``, at any depth."""
+    if isinstance(data, dict):
+        return {k: _drop_keys(v, keys) for k, v in data.items() if k not in keys}
+    if isinstance(data, list):
+        return [_drop_keys(v, keys) for v in data]
+    return data
+
+
+def compare(dir_a: Path, dir_b: Path, shown: int = 5, ignore: frozenset[str] = frozenset()) -> int:
+    """Report every difference between two recordings; 0 when identical, else 1.
+
+    JSON files equal once the keys ``ignore`` are dropped from both (keys a newer version
+    added) count as identical; how many is said at the end."""
     for d in (dir_a, dir_b):
         if not d.is_dir():
             print(f"{d}: not a folder", file=sys.stderr)
             return 2
     fa, fb = _files(dir_a), _files(dir_b)
     differ = 0
+    ignored = 0
     run_changes = []
     for rel in sorted(fa - fb):
         print(f"only in A: {rel}")
@@ -335,6 +348,10 @@ def compare(dir_a: Path, dir_b: Path, shown: int = 5) -> int:
         pa, pb = dir_a / rel, dir_b / rel
         ba, bb = pa.read_bytes(), pb.read_bytes()
         if ba == bb:
+            continue
+        if ignore and rel.endswith(".json") and \
+                _drop_keys(json.loads(ba), ignore) == _drop_keys(json.loads(bb), ignore):
+            ignored += 1
             continue
         differ += 1
         if rel.endswith(".json"):
@@ -357,6 +374,8 @@ def compare(dir_a: Path, dir_b: Path, shown: int = 5) -> int:
         print(f"runs that changed ({len(run_changes)}):")
         print("\n".join(run_changes))
     only = len(fa ^ fb)
+    if ignore:
+        print(f"{ignored} JSON files equal once {', '.join(sorted(ignore))} dropped")
     print(f"{len(fa | fb)} files compared, {differ + only} differ"
           + (f" ({len(fa - fb)} only in A, {len(fb - fa)} only in B)" if only else ""))
     return 0 if differ + only == 0 else 1
@@ -377,12 +396,15 @@ def main(argv: list[str] | None = None) -> int:
     p = sub.add_parser("compare", help="compare two recordings (exit 0 when identical)")
     p.add_argument("dir_a", type=Path, metavar="DIR_A")
     p.add_argument("dir_b", type=Path, metavar="DIR_B")
+    p.add_argument("--ignore-key", action="append", default=[], metavar="KEY",
+                   help="JSON key to drop from both sides before comparing (repeatable), "
+                        "for keys a newer version writes")
     args = parser.parse_args(argv)
     if args.command == "record":
         if args.seeds < 0:
             parser.error("--seeds must be >= 0")
         return record(args.out_dir, args.seeds)
-    return compare(args.dir_a, args.dir_b)
+    return compare(args.dir_a, args.dir_b, ignore=frozenset(args.ignore_key))
 
 
 if __name__ == "__main__":

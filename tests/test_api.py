@@ -114,4 +114,4 @@ def test_statuses_and_kinds_are_str_enums_in_objects_and_strings_in_files(fig5):
     assert data["status"] == "reached" and type(data["status"]) is str
     assert data["events"][-1]["kind"] == "reached"
     assert {k.value for k in DecisionKind} == {"cruise", "accelerate", "wait", "maneuver",
-                                               "blocked"}
+                                               "evade", "blocked"}

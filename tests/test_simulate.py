@@ -220,7 +220,9 @@ def test_head_on_obstacle_maneuver():
     assert "maneuver" in kinds(run)
 
 
-def test_blocked_in_a_corridor_is_a_status_with_a_reason():
+def test_standing_in_a_corridor_for_good_is_waited_out_to_the_timeout_with_a_reason():
+    # (until 0.2.0 the run ended "blocked" 3 s after the stop was seen: moving obstacles no
+    # longer end a run before the timeout; the robot keeps standing and trying again)
     walls = [[[20, 0], [80, 0], [80, 18], [20, 18]], [[20, 22], [80, 22], [80, 40], [20, 40]]]
     dyn = [{"shape": [[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]], "start": [50, 10],
             "legs": [{"velocity": [0, 0.0], "duration": 1}]}]
@@ -230,13 +232,16 @@ def test_blocked_in_a_corridor_is_a_status_with_a_reason():
     scn = scene(dyn, statics=walls, world=(0, 0, 100, 40), start=(5, 20), goal=(95, 20))
     run = simulate(scn)
     check_run(scn, run)
-    assert run.status == "blocked"
-    assert "obstacle 0" in run.reason
-    assert kinds(run)[-1] == "blocked"
-    assert run.events[-1]["reason"] == run.reason
+    assert run.status == "timeout"
+    assert "obstacle 0 stopped on the path" in run.reason
+    assert "blocked" not in kinds(run)
+    assert run.trajectory[-1, 0] == pytest.approx(max(600.0, 20 * 90 / scn.robot.speed))
+    stood = run.trajectory[-1, 1]
+    assert stood < 50 - 0.5 - 1.0  # before the obstacle's enlarged shape, where it waited
+    assert run.audit.ok
     # the run file is strict JSON even with an endless safety interval
     data = json.loads(json.dumps(run.to_dict(), allow_nan=False))
-    assert data["status"] == "blocked" and data["arrival_time_s"] is None
+    assert data["status"] == "timeout" and data["arrival_time_s"] is None
     pred = [e for e in data["events"] if e["kind"] == "collision_predicted"]
     assert pred and pred[-1]["interval"][1] is None
 

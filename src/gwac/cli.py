@@ -407,7 +407,7 @@ def cmd_simulate(args) -> int:
     seed = _seed_of(args, scn)
     ga = _ga_overrides(args, scn)
     _compile_notice(args)
-    run = simulate(scn, method=method, seed=seed, ga=ga)
+    run = simulate(scn, method=method, seed=seed, ga=ga, strategy=args.strategy)
     for line in summary_lines(run):
         _echo(args, line)
     data = run.to_dict()
@@ -659,6 +659,10 @@ def build_parser() -> argparse.ArgumentParser:
             "plan, then drive the robot through the moving obstacles and audit the run")
     p.add_argument("file", metavar="FILE", help="scenario file or built-in name")
     p.add_argument("--method", choices=("ga", "exact"), help="global planner")
+    p.add_argument("--strategy", choices=("gwac", "vo", "gwac-steer"), default="gwac",
+                   help="on-line strategy: gwac (the paper's W/A C, default), vo (a "
+                        "velocity-obstacle baseline) or gwac-steer (W/A C, steering like vo "
+                        "where it would wait or detour: for crowds)")
     p.add_argument("--seed", type=int, metavar="S", help="random seed (default: the file's)")
     p.add_argument("--sensing-period", type=float, metavar="S",
                    help="sensing period in seconds (default 0.1)")

@@ -71,6 +71,7 @@ class DynamicContext:
             speed_step=float(dyn.speed_step), trap_wait=float(dyn.trap_wait),
             period=float(dyn.sensing_period), static_packed=packed,
             static_nodes=np.ascontiguousarray(nodes), backoff=max(1e-6, 1e-5 * size),
+            problem=problem,
         )
         # warm the hull cache (pure geometry of each shape; used once the shape is sensed)
         for k, ob in enumerate(scn.dynamic_obstacles):

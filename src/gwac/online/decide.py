@@ -46,10 +46,14 @@ from .context import DynamicContext
 from .decision import Decision, _cruise_tail, _pt
 from .forbidden import ForbiddenMap, _in_slack_ring, forbidden_map
 from .kinds import DecisionKind, EventKind
-from .maneuver import _evade, _maneuver
+from .maneuver import _evade, _keep_clear, _maneuver, _replan_around
 from .route import Route, Sensed
 
-__all__ = ["decide"]
+__all__ = ["decide", "NO_WAY_YET"]
+
+#: the end of the ``reason`` of a wait before an obstacle standing on the path with no way
+#: round it yet (the robot stands while that is safe and tries again after ``trap_wait``)
+NO_WAY_YET = "no way around it yet"
 
 
 def decide(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
@@ -191,13 +195,20 @@ def decide(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
             if d is not None:
                 return _with_conflict(d, conflict, meets)
         if stopped_trap and not found:
-            # Stepping aside does not help against an obstacle that stays on the path.
+            # Stepping aside does not help against an obstacle that stays on the path: a new
+            # global path around the standing obstacles, else stand (while safe) and try again
+            # after another trap wait.
+            d = _replan_around(ctx, t0, route, known, fm, decide)
+            if d is not None:
+                return _with_conflict(d, conflict, meets)
             stand = np.array([[0.0, t0], [0.0, t0 + ctx.trap_wait]])
             if fm.first_hit(stand)[2] < 0:
-                reason = trapped_reason + " and no detour around it exists"
-                return Decision(DecisionKind.BLOCKED, route, np.array([[0.0, t0]]), obstacle=j,
-                                meets=meets, reason=reason,
-                                events=[conflict, {"kind": EventKind.BLOCKED, "reason": reason}])
+                reason = f"{trapped_reason} and {NO_WAY_YET}"
+                ev = {"kind": EventKind.WAIT, "obstacle": j, "duration": float(ctx.trap_wait),
+                      "at": _pt(pos)}
+                return Decision(DecisionKind.WAIT, route, stand, obstacle=j, speed=vc,
+                                until=t0 + ctx.trap_wait, events=[conflict, ev], meets=meets,
+                                standing=True, wait_at=pos, reason=reason)
         # Against an obstacle that stays on the path, keep standing (and try the detour again
         # at the next decision) while that is safe; step aside only when it is not.
         look = max(3.0, 10 * ctx.period)
@@ -214,6 +225,8 @@ def decide(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
         return Decision(DecisionKind.WAIT, route, hold, obstacle=j, speed=vc, until=t0 + ctx.period,
                         events=[conflict, ev], meets=meets, standing=True, wait_at=pos,
                         reason=reason)
+    if allow_maneuver:  # no safe action: keep the greatest clearance, decide again soon
+        return _with_conflict(_keep_clear(ctx, t0, route, known, j), conflict, meets)
     return Decision(DecisionKind.BLOCKED, route, np.array([[0.0, t0]]), obstacle=j, meets=meets,
                     reason=reason + "; no safe place to stand",
                     events=[conflict, {"kind": EventKind.BLOCKED, "reason": reason}])

@@ -26,7 +26,8 @@ class DecisionKind(StrEnum):
     ACCELERATE = "accelerate"  #: cross the conflict stretch faster, up to ``max_speed``
     WAIT = "wait"  #: stand at a safe place, then go on
     MANEUVER = "maneuver"  #: take a detour (or step aside), then rejoin the global path
-    BLOCKED = "blocked"  #: nothing safe to do
+    EVADE = "evade"  #: no safe action: keep the greatest clearance for a sensing period
+    BLOCKED = "blocked"  #: nothing safe to do (not used by ``gwac`` since 0.3.0)
 
 
 class EventKind(StrEnum):
@@ -38,6 +39,8 @@ class EventKind(StrEnum):
     WAIT = "wait"
     MANEUVER = "maneuver"
     REJOIN = "rejoin"  #: the robot is back on the global path after a detour
+    REPLAN = "replan"  #: a new global path around obstacles standing on the old one
+    EVADE = "evade"  #: no safe action existed: the move that keeps the greatest clearance
     CRUISE = "cruise"  #: back to cruise speed on the route
     BLOCKED = "blocked"
     REACHED = "reached"

@@ -205,3 +205,117 @@ def _evade(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
           {"kind": EventKind.WAIT, "obstacle": j, "duration": float(t_stop - t_arr), "at": _pt(e)}]
     return Decision(DecisionKind.MANEUVER, r, knots, obstacle=j, speed=vmax, until=t_stop,
                     events=ev, wait_at=e)
+
+
+#: seconds over which an evasive move's clearance is judged (at least 10 sensing periods)
+EVADE_HORIZON = 3.0
+
+
+def _keep_clear(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
+                j: int | None) -> Decision:
+    """When no safe action exists: the move that keeps the greatest clearance.
+
+    Candidates: standing still, and straight moves in 16 directions at a quarter, half and all
+    of ``max_speed`` (each then standing), static-free and in the world. Each is judged by its
+    smallest predicted distance to the raw shape of every sensed obstacle over the next
+    ``max(EVADE_HORIZON, 10 periods)`` seconds (constant-velocity prediction, exact per
+    obstacle: the relative motion is a straight segment, measured with shapely). Clearances
+    of ``margin`` or more count the same; among equals the move that ends nearest the route's
+    next vertex is taken (standing first on a tie). The robot moves for one sensing period and
+    decides again; the ``evade`` event carries the clearance it expects.
+    """
+    import shapely
+
+    pos = route.points[0]
+    H = max(EVADE_HORIZON, 10.0 * ctx.period)
+    ang = np.linspace(0.0, 2 * np.pi, 16, endpoint=False)
+    dirs = np.column_stack([np.cos(ang), np.sin(ang)])
+    speeds = ctx.max_speed * np.array([0.25, 0.5, 1.0])
+    move = max(ctx.period, 1.0)  # seconds of motion of a candidate, then it stands
+    vel = np.vstack([np.zeros((1, 2)), np.concatenate([dirs * v for v in speeds])])
+    ends = pos + vel * move
+    ok = in_world(ends, ctx.world, ctx.tol)
+    if ctx.static_packed.count:
+        sel = np.flatnonzero(ok[1:]) + 1
+        ok[sel] = segments_free(np.repeat(pos[None, :], len(sel), axis=0), ends[sel],
+                                ctx.static_packed, ctx.tol)
+    ok[0] = True
+    vel, ends = vel[ok], ends[ok]
+    clear = np.full(len(vel), np.inf)
+    reach = H * (ctx.max_speed + max((b.speed for b in known), default=0.0)) + ctx.margin
+    near = [b for b in known
+            if math.dist(b.position(t0), pos) <= reach + float(np.max(np.hypot(*b.shape.T)))]
+    if near:
+        # relative to each obstacle's reference point the robot moves on two straight pieces
+        # (moving, then standing): all (obstacle, candidate) pieces in two shapely calls
+        q0 = np.array([b.position(t0) for b in near])               # (k, 2)
+        bv = np.array([b.v for b in near])                          # (k, 2)
+        a = np.broadcast_to((pos - q0)[:, None, :], (len(near), len(vel), 2))
+        m = a + (vel[None, :, :] - bv[:, None, :]) * move
+        e = m - bv[:, None, :] * (H - move)
+        shapes = np.repeat(np.array([shapely.Polygon(b.shape) for b in near], dtype=object),
+                           len(vel))
+        seg1 = shapely.linestrings(np.stack([a, m], axis=2).reshape(-1, 2, 2))
+        seg2 = shapely.linestrings(np.stack([m, e], axis=2).reshape(-1, 2, 2))
+        d = np.minimum(shapely.distance(seg1, shapes), shapely.distance(seg2, shapes))
+        clear = d.reshape(len(near), len(vel)).min(axis=0)
+    nxt = route.points[1] if len(route.points) > 1 else pos
+    score = np.minimum(clear, ctx.margin)
+    togo = np.hypot(*(ends - nxt).T)
+    best = int(np.lexsort((togo, -score))[0])
+    c = float(clear[best])
+    v = vel[best]
+    ev = {"kind": EventKind.EVADE, "obstacle": j, "clearance": c if math.isfinite(c) else None}
+    if not np.any(v):
+        knots = np.array([[0.0, t0], [0.0, t0 + ctx.period]])
+        ev["at"] = _pt(pos)
+        return Decision(DecisionKind.EVADE, route, knots, obstacle=j, speed=0.0,
+                        until=t0 + ctx.period, events=[ev], standing=True, wait_at=pos)
+    e = ends[best]
+    back = bool(segments_free(e[None, :], nxt[None, :], ctx.static_packed, ctx.tol)[0]) \
+        if ctx.static_packed.count else True
+    pts = [pos, e, *route.points[1:]] if back else [pos, e, *route.points]
+    r = Route(pts)
+    d = float(np.hypot(*(e - pos)))
+    sp = float(np.hypot(*v))
+    knots = np.array([[0.0, t0], [d, t0 + d / sp]])
+    ev.update({"from": _pt(pos), "to": _pt(e), "speed": sp})
+    return Decision(DecisionKind.EVADE, r, knots, obstacle=j, speed=sp,
+                    until=t0 + ctx.period, events=[ev])
+
+
+def _replan_around(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
+                   fm: ForbiddenMap, decide) -> Decision | None:
+    """A new global path from the robot to the goal around the obstacles standing still.
+
+    Each standing obstacle's forbidden shape (its enlarged convex hull grown by its sensing
+    slack, ``fm.hull``), placed where it stands, joins the enlarged static obstacles; the
+    exact planner plans from the robot's position; the path is then checked like a detour
+    (``decide`` without maneuvers) against the moving obstacles. None when there is no such
+    path or it is not safe now.
+    """
+    from ..planning.exact import plan_exact_scenario
+    from ..scenario.problem import Problem
+
+    problem = ctx.problem
+    standing = [k for k, b in enumerate(known) if b.stopped]
+    if problem is None or not standing:
+        return None
+    pos = route.points[0]
+    extra = [fm.hull(k) + known[k].position(t0) for k in standing]
+    new = Problem(problem.scenario.with_robot(start=[float(pos[0]), float(pos[1])]),
+                  (*problem.polygons, *extra), problem.tol)
+    res = plan_exact_scenario(new)
+    if not res.ok or len(res.path) < 2:
+        return None
+    path = np.asarray(res.path, dtype=float)
+    sub = decide(ctx, t0, Route(path), known, allow_maneuver=False)
+    if sub.kind is DecisionKind.BLOCKED or (sub.kind is DecisionKind.WAIT
+                                            and (math.isinf(sub.until) or sub.reason)):
+        return None
+    ev = {"kind": EventKind.REPLAN, "around": [known[k].index for k in standing],
+          "path": [_pt(p) for p in path]}
+    events = [ev] + [e for e in sub.events if e["kind"] != EventKind.COLLISION_PREDICTED]
+    return Decision(DecisionKind.MANEUVER, sub.route, sub.knots, obstacle=sub.obstacle,
+                    speed=sub.speed, until=sub.until, events=events, meets=sub.meets,
+                    standing=sub.standing, wait_at=sub.wait_at)

@@ -61,6 +61,8 @@ class Run:
         Wall time of the simulation loop (planning and audit excluded).
     problem : Problem or None
         The prepared problem the run was made in (its ``scenario`` is the run's scenario).
+    strategy : str
+        The on-line strategy that drove the robot (``gwac``, ``vo``, ...).
     """
 
     status: RunStatus
@@ -79,6 +81,7 @@ class Run:
     decision_times_s: list[float] = field(default_factory=list)
     wall_time_s: float = 0.0
     problem: Problem | None = field(default=None, repr=False, compare=False)
+    strategy: str = "gwac"
 
     @property
     def reached(self) -> bool:
@@ -87,13 +90,14 @@ class Run:
 
     def to_dict(self) -> dict[str, Any]:
         """The run file of ``scenario-format.md`` (format version 1) plus ``reason``,
-        ``conflicting`` (the obstacle index of each ``waiting``/``speeds`` entry) and
-        ``audit``."""
+        ``strategy``, ``conflicting`` (the obstacle index of each ``waiting``/``speeds``
+        entry) and ``audit``."""
         return {
             "version": 1,
             "status": self.status,
             "reason": self.reason,
             "seed": None if self.seed is None else int(self.seed),
+            "strategy": str(self.strategy),
             "plan": self.plan.to_dict(),
             "trajectory": np.round(np.asarray(self.trajectory, float), 6).tolist(),
             "events": [_jsonable(e) for e in self.events],
@@ -147,7 +151,7 @@ class Run:
             distance_m=float(data.get("distance_m", 0.0)),
             audit=(AuditReport.from_dict(data["audit"], problem.scenario.margin)
                    if data.get("audit") is not None else None),
-            problem=problem,
+            problem=problem, strategy=str(data.get("strategy", "gwac")),
         )
 
     def plot(self, ax=None) -> list:

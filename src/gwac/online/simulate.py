@@ -32,12 +32,12 @@ from ..planning.visibility import VisibilityGraph, build_visibility
 from ..scenario.models import GAConfig, Scenario
 from ..scenario.problem import Problem, prepare
 from .context import DynamicContext
-from .decide import decide
 from .decision import Decision
 from .kinds import DecisionKind, EventKind, RunStatus
 from .route import Route
 from .run import Run
-from .sensing import _World
+from .sensing import _dist_to_polygons, _World
+from .strategy import Strategy, make_strategy
 
 __all__ = ["simulate"]
 
@@ -73,7 +73,7 @@ def _s_at(knots: np.ndarray, t: float) -> float:
 
 def simulate(scenario: Scenario | Problem, *, method: str | None = None, seed: Seed = None,
              ga: GAConfig | None = None, plan: PlanResult | None = None,
-             graph: VisibilityGraph | None = None) -> Run:
+             graph: VisibilityGraph | None = None, strategy: str | Strategy = "gwac") -> Run:
     """Plan the global path, drive the robot through the moving obstacles, audit the run.
 
     Parameters
@@ -90,6 +90,10 @@ def simulate(scenario: Scenario | Problem, *, method: str | None = None, seed: S
         unused).
     graph : VisibilityGraph, optional
         The scenario's visibility graph when already built (saves rebuilding it).
+    strategy : str or Strategy, optional
+        Who decides on-line (:mod:`gwac.online.strategy`): ``"gwac"`` (the paper's W/A C,
+        default), ``"vo"`` (the velocity-obstacle baseline), ``"gwac-steer"`` (W/A C with
+        the ``vo`` steering where it would wait or detour), or a :class:`Strategy` object.
 
     Returns
     -------
@@ -120,12 +124,18 @@ def simulate(scenario: Scenario | Problem, *, method: str | None = None, seed: S
         traj_arr = np.asarray(traj)
         return Run(RunStatus.BLOCKED, reason, seed_label(seed), plan_result, traj_arr,
                    [{"t": 0.0, "kind": EventKind.BLOCKED, "reason": reason}], [], [], [], 0.0,
-                   None, 0.0, audit=audit(scn, traj_arr), problem=problem)
-    return _Sim(problem, plan_result, seed_label(seed)).run()
+                   None, 0.0, audit=audit(scn, traj_arr), problem=problem,
+                   strategy=_strategy_name(strategy))
+    return _Sim(problem, plan_result, seed_label(seed), strategy).run()
+
+
+def _strategy_name(strategy: str | Strategy) -> str:
+    return strategy if isinstance(strategy, str) else str(strategy.name)
 
 
 class _Sim:
-    def __init__(self, problem: Problem, plan_result: PlanResult, seed: int | None):
+    def __init__(self, problem: Problem, plan_result: PlanResult, seed: int | None,
+                 strategy: str | Strategy = "gwac"):
         scn = problem.scenario
         self.problem = problem
         self.scn = scn
@@ -139,6 +149,8 @@ class _Sim:
         self.timeout = (float(dyn.timeout_s) if dyn.timeout_s is not None
                         else max(600.0, 20.0 * L / scn.robot.speed))
         self.ctx.horizon = self.timeout + 10.0
+        self.strategy = make_strategy(strategy, self.ctx)
+        self.appear = np.asarray([tr.appear for tr in self.world.tracks], dtype=float)
         self.events: list[dict] = []
         self.traj: list[list[float]] = [[0.0, *map(float, scn.robot.start)]]
         self.order: list[int] = []
@@ -154,6 +166,31 @@ class _Sim:
         goal = np.asarray(self.scn.robot.goal, dtype=float)
         return float(np.hypot(*(pos - goal))) <= goal_tolerance(self.scn.world)
 
+    def _alarm(self, t: float, te: float, rows: np.ndarray) -> float | None:
+        """The first time in (t, te) at which an obstacle appears so close that it could reach
+        the robot's margin before the next sensing instant (None if none does).
+
+        Periodic sensing alone would let such a newcomer (a person stepping out of a doorway)
+        walk into the robot unseen; a real sensor sees it at once, and so does the simulated
+        one: the robot senses at that instant. Newcomers farther away wait for the next
+        periodic sensing, as before.
+        """
+        app = self.appear
+        sel = np.flatnonzero((app > t + 1e-12) & (app < te - 1e-12))
+        if not len(sel):
+            return None
+        sel = sel[np.argsort(app[sel], kind="stable")]
+        robot = _sample(rows, app[sel])
+        for k, r in zip(sel, robot, strict=True):
+            tr = self.world.tracks[k]
+            reach = self.scn.margin + self.T * (self.scn.robot.max_speed
+                                                + float(np.hypot(*tr.v[0])))
+            reach = min(reach, float(self.scn.robot.sensor_range))
+            at = tr.position(float(app[k]))[None, :]
+            if _dist_to_polygons(r[None, :], at, tr.shape)[0] <= reach:
+                return float(app[k])
+        return None
+
     def _log(self, t: float, ev: dict) -> None:
         e = {"t": float(t)}
         e.update(ev)
@@ -162,7 +199,7 @@ class _Sim:
     def _decide(self, t: float, route: Route) -> Decision:
         known = [self.world.known[k] for k in sorted(self.world.known)]
         c0 = time.perf_counter()
-        d = decide(self.ctx, t, route, known)
+        d = self.strategy.decide(t, route, known)
         self.dtimes.append(time.perf_counter() - c0)
         for k in d.meets:
             if k not in self.wait:
@@ -234,6 +271,9 @@ class _Sim:
                     te, news = float(ts[i]), True
                     break
                 k0 = int(kk[-1]) + 1
+            ta = self._alarm(t, te, rows)
+            if ta is not None:
+                te, news = ta, True
             if te <= t + 1e-12 and not news:
                 te = (math.floor(t / self.T + 1e-9) + 1) * self.T
                 news = True
@@ -259,6 +299,8 @@ class _Sim:
                 break
             if t >= self.timeout - 1e-9:
                 status, reason = RunStatus.TIMEOUT, f"not at the goal after {self.timeout:g} s"
+                if d.reason:  # what held the robot up last
+                    reason += f" ({d.reason})"
                 break
             if news:
                 for e in self.world.sense(t, pos):
@@ -284,6 +326,7 @@ class _Sim:
             distance_m=float(seg.sum()),
             audit=audit(self.scn, traj, reached=status is RunStatus.REACHED),
             decision_times_s=self.dtimes, wall_time_s=wall, problem=self.problem,
+            strategy=str(self.strategy.name),
         )
 
 

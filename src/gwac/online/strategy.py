@@ -1,0 +1,214 @@
+"""On-line strategies: what decides the robot's motion, behind one interface.
+
+The simulator (:func:`gwac.online.simulate`), sensing, the audit and the run file are shared;
+a *strategy* makes the decisions. At every decision point the simulator calls
+``strategy.decide(t, route, known)`` with the current time, the remaining route (its first
+point is where the robot stands; its last point is the goal) and what the robot has sensed,
+and follows the schedule of the returned :class:`~gwac.online.decision.Decision` along its
+``route`` until the schedule ends, its ``until`` time, or news from sensing, whichever comes
+first; then it asks again.
+
+Strategies:
+
+* ``gwac`` (:class:`GwacStrategy`): the paper's W/A C decisions (:func:`gwac.online.decide`);
+* ``vo`` (:class:`gwac.online.vo.VOStrategy`): a sampling velocity-obstacle robot, the
+  baseline;
+* ``gwac-steer`` (:class:`SteerStrategy`): W/A C where it cruises or accelerates, the ``vo``
+  steering where it would wait, detour round a moving obstacle or step aside (for crowds).
+
+Write your own by implementing :class:`Strategy` (a ``name`` and a ``decide`` method) and pass
+an instance to :func:`gwac.simulate` (``strategy=``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Protocol, runtime_checkable
+
+from ..errors import OptionError
+from .context import DynamicContext
+from .decide import NO_WAY_YET, decide
+from .decision import Decision
+from .kinds import DecisionKind, EventKind
+from .route import Route, Sensed
+
+__all__ = ["Strategy", "GwacStrategy", "SteerStrategy", "STRATEGIES", "make_strategy"]
+
+
+@runtime_checkable
+class Strategy(Protocol):
+    """The interface of an on-line strategy.
+
+    Attributes
+    ----------
+    name : str
+        Its name in run files and benchmark tables.
+    """
+
+    name: str
+
+    def decide(self, t: float, route: Route, known: list[Sensed]) -> Decision:
+        """One decision at time ``t`` for a robot at ``route.points[0]``.
+
+        Parameters
+        ----------
+        t : float
+            Current time, s.
+        route : Route
+            The remaining route (first point: the robot; last point: the goal).
+        known : list of Sensed
+            The sensed obstacles, by index.
+
+        Returns
+        -------
+        Decision
+            The route to follow and the schedule (``knots``) along it.
+        """
+        ...  # pragma: no cover - protocol
+
+
+class GwacStrategy:
+    """The paper's W/A C on-line phase (:func:`gwac.online.decide`).
+
+    Parameters
+    ----------
+    ctx : DynamicContext
+        The run's fixed context.
+    """
+
+    name = "gwac"
+
+    def __init__(self, ctx: DynamicContext):
+        self.ctx = ctx
+
+    def decide(self, t: float, route: Route, known: list[Sensed]) -> Decision:
+        """One W/A C decision (see :class:`Strategy`).
+
+        Parameters
+        ----------
+        t : float
+            Current time, s.
+        route : Route
+            The remaining route.
+        known : list of Sensed
+            The sensed obstacles.
+
+        Returns
+        -------
+        Decision
+        """
+        return decide(self.ctx, t, route, known)
+
+
+class SteerStrategy:
+    """W/A C where it cruises or accelerates; velocity-obstacle steering where it would stop.
+
+    The ``gwac-steer`` strategy, for crowds: each decision is first the paper's
+    (:func:`gwac.online.decide`). A ``cruise`` or ``accelerate`` answer is taken as it is, and
+    so are the answers to an obstacle standing on the path (a new global path around it, or
+    standing while no way round exists yet). Where W/A C would wait, take a detour round a
+    moving obstacle, step aside or evade, the robot steers instead: one sensing period of the
+    ``vo`` strategy's velocity choice (:class:`gwac.online.vo.VOStrategy`: the free velocity
+    that makes most progress towards the route's next vertex), then W/A C decides again. In a
+    crowd a wait is rarely the fastest way past, and a detour planned round a person's swept
+    shape is usually a long way round.
+
+    Parameters
+    ----------
+    ctx : DynamicContext
+        The run's fixed context.
+    max_wait : float, optional
+        W/A C waits up to this long (s) are kept (default 0: every wait is steered).
+    """
+
+    name = "gwac-steer"
+
+    def __init__(self, ctx: DynamicContext, max_wait: float = 0.0):
+        from .vo import VOStrategy  # the steering
+
+        self.ctx = ctx
+        self.vo = VOStrategy(ctx)
+        self.max_wait = float(max_wait)
+
+    def decide(self, t: float, route: Route, known: list[Sensed]) -> Decision:
+        """One decision (see :class:`Strategy`).
+
+        Parameters
+        ----------
+        t : float
+            Current time, s.
+        route : Route
+            The remaining route.
+        known : list of Sensed
+            The sensed obstacles.
+
+        Returns
+        -------
+        Decision
+            The W/A C decision when it cruises, accelerates, replans or holds before a
+            standing obstacle (or waits at most ``max_wait``); else the ``vo`` one.
+        """
+        d = decide(self.ctx, t, route, known)
+        if d.kind in (DecisionKind.CRUISE, DecisionKind.ACCELERATE):
+            return d
+        if any(e.get("kind") == EventKind.REPLAN for e in d.events):
+            return d
+        if d.kind is DecisionKind.WAIT:
+            if d.reason.endswith(NO_WAY_YET):  # no way round a standing obstacle yet
+                return d
+            if not d.reason and d.until - t <= self.max_wait:
+                return d
+        return self.vo.decide(t, route, known)
+
+
+def _vo(ctx: DynamicContext) -> Strategy:
+    from .vo import VOStrategy  # imported when asked for
+
+    return VOStrategy(ctx)
+
+
+#: Strategy names and how to make each from a run's context.
+STRATEGIES: dict[str, Callable[[DynamicContext], Strategy]] = {"gwac": GwacStrategy, "vo": _vo,
+                                                               "gwac-steer": SteerStrategy}
+
+
+def make_strategy(strategy: str | Strategy, ctx: DynamicContext) -> Strategy:
+    """The strategy of a name (or the strategy itself).
+
+    Parameters
+    ----------
+    strategy : str or Strategy
+        A name of :data:`STRATEGIES`, or an object with ``name`` and ``decide``.
+    ctx : DynamicContext
+        The run's context (given to a named strategy).
+
+    Returns
+    -------
+    Strategy
+
+    Raises
+    ------
+    OptionError
+        For an unknown name.
+
+    Examples
+    --------
+    >>> from gwac.scenario import load_scenario
+    >>> ctx = DynamicContext.from_problem(load_scenario("fig5"))
+    >>> make_strategy("gwac", ctx).name
+    'gwac'
+    >>> make_strategy("tabu", ctx)
+    Traceback (most recent call last):
+    ...
+    gwac.errors.OptionError: unknown strategy 'tabu' (expected one of: gwac, vo, gwac-steer)
+    """
+    if isinstance(strategy, str):
+        make = STRATEGIES.get(strategy)
+        if make is None:
+            raise OptionError(f"unknown strategy {strategy!r} (expected one of: "
+                              f"{', '.join(STRATEGIES)})")
+        return make(ctx)
+    if not isinstance(strategy, Strategy):
+        raise OptionError(f"a strategy needs a 'name' and a 'decide' method, got "
+                          f"{type(strategy).__name__}")
+    return strategy

@@ -1,0 +1,622 @@
+"""The ``vo`` strategy: a sampling velocity-obstacle robot, the baseline beside ``gwac``.
+
+Every decision (the simulator asks once per sensing period, and at once on news from
+sensing), :class:`VOStrategy` samples candidate velocities -- ``headings`` directions (the
+first one pointing at the target) times ``speeds`` speeds evenly spaced up to ``max_speed``
+(plus the cruise speed when it is not one of them), plus standing still -- and keeps those that
+are *free*:
+
+* **static obstacles and the world**: the straight move over one sensing period plus a
+  stopping stretch of ``stop_time`` seconds (default one more period) must be free of the
+  enlarged static obstacles (:func:`gwac.geometry.segments_free`, one call for all
+  candidates) and end in the world. Beyond that the candidate is taken to go on until its
+  straight move would meet a static obstacle or the world's border (checked at a quarter,
+  half, three quarters and all of the horizon) and to stand there: so a velocity is never
+  called free of the moving obstacles by a way out of their path that runs through a wall
+  (a person walking along a wall would herd the robot in front of it), and a wall ahead does
+  not forbid a velocity that is safe for a while. Moves straight at the target are checked
+  up to it, and then taken to go on straight (along the route);
+* **moving obstacles**: every sensed obstacle is predicted at constant velocity
+  (:meth:`Sensed.position`); following the candidate's motion (moving, then standing) for
+  ``horizon`` seconds, the robot must stay outside every obstacle's enlarged convex shape
+  (:meth:`DynamicContext.hull_hp`, grown by ``slack``; touching it is allowed). Relative to
+  an obstacle the robot moves on straight pieces, so its first contact time is a half-plane
+  interval clip (Cyrus-Beck) per piece, computed for all candidates x obstacles x edges at
+  once with numpy (after a cheap bounding-circle test of each pair).
+
+The *target* is the next vertex of the route (``route.points[1]``). When the straight segment
+from the robot to it is not free of the static obstacles (the robot has been pushed off its
+path), the robot replans from where it stands to the goal with the exact planner
+(:class:`gwac.planning.queries.QueryPlanner`, prepared once per run) and follows that path.
+When it has made no progress for ``trap_wait`` seconds (the scenario's
+``planner.dynamic.trap_wait``) with the preferred velocity blocked by an obstacle standing
+still, it replans around the obstacles standing still (their enlarged shapes where they
+stand join the static ones), and tries again after another ``trap_wait`` if that fails.
+
+Among the free candidates the robot takes the one that makes most *progress* towards the
+target -- the velocity's component along the direction to the target, capped at the cruise
+speed (a move that does not stop at the target gets no credit for passing it) --, the
+slower one on a tie (then the one nearest the last velocity, so that of two mirror images it
+keeps the side it took). When none is free it takes the one whose first predicted contact is
+latest (an ``evade`` decision); against an obstacle that already holds the robot, the
+candidate that leaves it soonest comes first.
+
+A move lasts one sensing period (``until = t + period``); a move straight at the target that
+gets there sooner ends at the target (at the goal, the run ends there). Standing still is a
+``wait``. The decision's ``meets`` are the sensed obstacles that make the preferred velocity
+(straight at the target at cruise speed) not free, earliest contact first. Events are logged
+only when the kind of decision changes: a ``wait`` when the robot starts standing, an
+``accelerate`` when it starts moving faster than cruise (the episode ends, with the
+simulator's ``cruise`` event, after ``accelerate_hold`` seconds at up to cruise speed), an
+``evade`` when no candidate is free (with the ``clearance`` it expects to the raw shapes over
+the horizon, and ``contact_in``, the seconds to the first predicted contact, negative when an
+obstacle's enlarged shape holds the robot already), a ``replan`` for a new global path
+(``around``: the obstacles standing still it goes round, empty for a replan around the static
+obstacles only, which is not logged again when the robot, pushed off its way once more,
+replans the same way).
+
+Examples
+--------
+>>> from gwac.scenario import load_scenario
+>>> from gwac.online.simulate import simulate
+>>> run = simulate(load_scenario("fig5"), method="exact", strategy="vo")
+>>> run.status.value, run.audit.ok, run.strategy
+('reached', True, 'vo')
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ..geometry.convex import offset_vertices
+from ..geometry.polygons import enlarge_polygon, in_world
+from ..geometry.predicates import segments_free
+from .context import DynamicContext
+from .decision import Decision, _pt
+from .kinds import DecisionKind, EventKind
+from .route import Route, Sensed
+
+__all__ = ["VOStrategy"]
+
+#: Time resolution of the contact test: an interval shorter than this is a touch, not a contact.
+_TIME_EPS = 1e-9
+
+
+def _circumradius(n: np.ndarray, c: np.ndarray, ob: Sensed, ctx: DynamicContext) -> float:
+    """Radius around the reference point of a circle holding the half-plane polygon
+    ``n . x <= c`` (its vertices; the enlarged shape's bounding box when two consecutive edges
+    are parallel)."""
+    vert = offset_vertices(n, c)
+    if not np.all(np.isfinite(vert)):
+        vert = enlarge_polygon(np.asarray(ob.shape, float), ctx.margin, ctx.mode)
+        lo, hi = vert.min(axis=0), vert.max(axis=0)
+        vert = np.array([lo, hi, [lo[0], hi[1]], [hi[0], lo[1]]])
+    return float(np.max(np.hypot(vert[:, 0], vert[:, 1]))) * (1 + 1e-9) + ctx.tol
+
+
+class VOStrategy:
+    """A sampling velocity-obstacle robot (the ``vo`` strategy; see :mod:`gwac.online.vo`).
+
+    Parameters
+    ----------
+    ctx : DynamicContext
+        The run's fixed context (scene, robot, sensing period, margin).
+    headings : int, optional
+        Number of candidate directions, evenly spaced, the first towards the target
+        (default 16).
+    speeds : int, optional
+        Number of candidate speeds, evenly spaced in ``(0, max_speed]``; the cruise speed is
+        added when it is not one of them (default 9).
+    horizon : float, optional
+        Seconds of constant-velocity prediction a candidate must stay free for (default 3).
+    stop_time : float, optional
+        Seconds of motion beyond the sensing period that must be free of the static obstacles
+        and in the world for a candidate to be taken at all (default: one sensing period).
+    slack : float, optional
+        Metres added to every side of the moving obstacles' enlarged shapes (default 0).
+    accelerate_hold : float, optional
+        Seconds a decision stays ``accelerate`` after the last move faster than cruise (so
+        that a crowd's push and pull does not log an event every period; default 1).
+    problem : Problem, optional
+        The run's prepared problem, for replanning; default ``ctx.problem`` when the context
+        has it, else the static obstacles of ``ctx.static_packed``.
+
+    Attributes
+    ----------
+    name : str
+        ``"vo"``.
+    last : dict
+        What the last decision saw: ``velocities`` (n, 2) candidates, ``free`` (n,) bool,
+        ``static_ok`` (n,) bool, ``contact`` (n,) first-contact keys (``inf``: free), ``chosen``
+        (index) and ``target``.
+
+    Examples
+    --------
+    >>> from gwac.scenario import load_scenario
+    >>> ctx = DynamicContext.from_problem(load_scenario("fig5"))
+    >>> vo = VOStrategy(ctx)
+    >>> len(vo.candidates([0.0, 0.0], [1.0, 0.0]))  # 16 headings x 10 speeds (9 + cruise) + 1
+    161
+    """
+
+    name = "vo"
+
+    def __init__(self, ctx: DynamicContext, *, headings: int = 16, speeds: int = 9,
+                 horizon: float = 3.0, stop_time: float | None = None, slack: float = 0.0,
+                 accelerate_hold: float = 1.0, problem: Any = None):
+        if headings < 1 or speeds < 1:
+            from ..errors import OptionError
+
+            raise OptionError(f"vo needs at least one heading and one speed, got "
+                              f"headings={headings}, speeds={speeds}")
+        self.ctx = ctx
+        self.horizon = float(horizon)
+        self.stop_time = float(ctx.period if stop_time is None else stop_time)
+        self.slack = float(slack)
+        self.problem = problem if problem is not None else getattr(ctx, "problem", None)
+        ang = 2.0 * np.pi * np.arange(headings) / headings
+        self._fan = np.column_stack([np.cos(ang), np.sin(ang)])  # heading 0 = (1, 0)
+        sp = list(np.linspace(ctx.max_speed / speeds, ctx.max_speed, speeds))
+        if not any(abs(s - ctx.speed) <= 1e-9 for s in sp) and ctx.speed <= ctx.max_speed:
+            sp.append(ctx.speed)
+        self._speeds = np.asarray(sorted(sp), dtype=float)
+        # candidate layout: 0 = stand, then speed-major (speed i, heading k)
+        self._cand_speed = np.concatenate([[0.0], np.repeat(self._speeds, headings)])
+        self._cand_heading = np.concatenate([[-1], np.tile(np.arange(headings), len(sp))])
+        # the preferred velocity: straight at the target at cruise speed
+        self._pref = 1 + int(np.argmin(np.abs(self._speeds - ctx.speed))) * headings
+        self._planner = None
+        self._table: dict[int, int] = {}
+        self._hps: list = []
+        self._N = np.zeros((1, 0, 2))
+        self._C = np.ones((1, 0))
+        self._R = np.zeros(0)
+        self._known_key: tuple | None = None
+        self._known_arr: tuple | None = None
+        self._state: tuple | None = None
+        self._fast_until = -math.inf
+        self._v_last = np.zeros(2)
+        self._replanned: np.ndarray | None = None
+        self._stuck_since: float | None = None
+        self._best_left, self._best_t = math.inf, 0.0
+        self.accelerate_hold = float(accelerate_hold)
+        self.last: dict = {}
+
+    # -- candidates ------------------------------------------------------------------
+    def candidates(self, pos, target) -> np.ndarray:
+        """The candidate velocities at ``pos`` for ``target``.
+
+        Parameters
+        ----------
+        pos : array_like, shape (2,)
+            The robot's position.
+        target : array_like, shape (2,)
+            The point it heads for (the fan's first heading points at it; any direction when
+            it is ``pos`` itself).
+
+        Returns
+        -------
+        numpy.ndarray, shape (n, 2)
+            Row 0 is standing still; then ``headings`` directions at each speed, slowest
+            first.
+        """
+        d = np.asarray(target, float) - np.asarray(pos, float)
+        L = math.hypot(d[0], d[1])
+        ux, uy = (d / L) if L > 0 else (1.0, 0.0)
+        rot = np.array([[ux, -uy], [uy, ux]])
+        dirs = self._fan @ rot.T
+        moving = (self._speeds[:, None, None] * dirs[None]).reshape(-1, 2)
+        return np.vstack([np.zeros((1, 2)), moving])
+
+    # -- the sensed obstacles as arrays ------------------------------------------------
+    def _hull_rows(self, known: list[Sensed]) -> np.ndarray:
+        """Rows of the padded half-plane table for the obstacles of ``known``."""
+        new = [ob for ob in known if ob.index not in self._table]
+        if new:
+            hps = list(self._hps)
+            radii = list(self._R)
+            for ob in new:
+                n, c = self.ctx.hull_hp(ob, 0.0)
+                self._table[ob.index] = len(hps)
+                hps.append((n, c))
+                self._hps.append((n, c))
+                radii.append(_circumradius(n, c, ob, self.ctx))
+            E = max(len(c) for _, c in hps)
+            N = np.zeros((E, len(hps), 2))
+            C = np.ones((E, len(hps)))  # padding: 0 . x <= 1, always true
+            for r, (n, c) in enumerate(hps):
+                N[:len(c), r] = n
+                C[:len(c), r] = c
+            self._N, self._C, self._R = N, C, np.asarray(radii, dtype=float)
+        return np.fromiter((self._table[ob.index] for ob in known), dtype=np.int64,
+                           count=len(known))
+
+    def _arrays(self, known: list[Sensed]):
+        """(index, reference point, velocity, sensing time, table row) of the sensed
+        obstacles; rebuilt only when ``known`` holds other objects than last time."""
+        key = tuple(map(id, known))
+        if key != self._known_key:
+            idx = np.fromiter((ob.index for ob in known), dtype=np.int64, count=len(known))
+            q = np.array([ob.q for ob in known], dtype=float).reshape(-1, 2)
+            v = np.array([ob.v for ob in known], dtype=float).reshape(-1, 2)
+            ts = np.fromiter((ob.t for ob in known), dtype=float, count=len(known))
+            rows = self._hull_rows(known)
+            self._known_key = key
+            self._known_arr = (idx, q, v, ts, rows, list(known))  # keeps the ids alive
+        return self._known_arr[:5]
+
+    def contact_keys(self, t: float, pos, velocities, known: list[Sensed]):
+        """First predicted contact of each candidate velocity with the sensed obstacles.
+
+        Parameters
+        ----------
+        t : float
+            Current time, s.
+        pos : array_like, shape (2,)
+            The robot's position.
+        velocities : array_like, shape (n, 2)
+            The candidate velocities, m/s.
+        known : list of Sensed
+            The sensed obstacles.
+
+        Returns
+        -------
+        key : numpy.ndarray, shape (n,)
+            Seconds from ``t`` to the first contact within ``horizon`` (``inf``: free); for an
+            obstacle whose enlarged shape already holds the robot, minus the time the
+            candidate takes to leave it (so larger is better throughout).
+        first : numpy.ndarray of int, shape (n,)
+            ``Sensed.index`` of the obstacle of that contact (-1 when free).
+        """
+        k, idx = self._contacts(t, pos, velocities, known)
+        n = len(k)
+        if not k.shape[1]:
+            return np.full(n, np.inf), np.full(n, -1, dtype=np.int64)
+        j = np.argmin(k, axis=1)
+        key = k[np.arange(n), j]
+        return key, np.where(np.isfinite(key), idx[j], -1)
+
+    def _contacts(self, t: float, pos, velocities, known: list[Sensed], stand=None):
+        """(n, M) contact keys of the candidates against the M obstacles within reach, and
+        those obstacles' indices. ``stand`` (n,): seconds after which a candidate stops and
+        stands (default: it moves for the whole horizon)."""
+        pos = np.asarray(pos, dtype=float)
+        V = np.asarray(velocities, dtype=float).reshape(-1, 2)
+        H = self.horizon
+        ts_c = np.full(len(V), H) if stand is None else np.minimum(np.asarray(stand, float), H)
+        none = (np.full((len(V), 0), np.inf), np.zeros(0, dtype=np.int64))
+        if not known:
+            return none
+        idx, q, u, ts, rows = self._arrays(known)
+        r0 = pos[None, :] - (q + u * (t - ts)[:, None])
+        # obstacles that cannot come within reach during the horizon are left out
+        reach = ((self.ctx.max_speed + np.hypot(u[:, 0], u[:, 1])) * H + self._R[rows]
+                 + self.slack)
+        near = np.flatnonzero(np.hypot(r0[:, 0], r0[:, 1]) <= reach)
+        if not len(near):
+            return none
+        rows, r0, u, idx = rows[near], r0[near], u[near], idx[near]
+        # the slack, except for obstacles whose slack-grown shape already holds the robot
+        # (then it may move out of the ring): per obstacle, (M,)
+        slack = np.zeros(len(rows))
+        if self.slack:
+            Nm = self._N[:, rows]
+            real = np.abs(Nm).sum(axis=2) > 0
+            gap = self._C[:, rows] - (Nm[..., 0] * r0[:, 0] + Nm[..., 1] * r0[:, 1])
+            ring = ((gap + self.slack > 0) | ~real).all(axis=0)
+            slack = np.where(ring, 0.0, self.slack)
+        rad2 = (self._R[rows] + slack) ** 2
+        # relative motion: moving part r0 + w tau on [0, ts], w = v - u, then standing part
+        # r0 + w ts - u (tau - ts) on [ts, H]. A pair is clipped exactly only when a piece
+        # comes within the hull's circumradius (closest approach from dot products, (n, M)).
+        VR = V @ r0.T                                          # v . r0
+        VU = V @ u.T                                           # v . u
+        UR = np.einsum("mk,mk->m", u, r0)
+        UU = np.einsum("mk,mk->m", u, u)
+        RR = np.einsum("mk,mk->m", r0, r0)
+        VV = np.einsum("ck,ck->c", V, V)
+        k = np.full((len(V), len(idx)), np.inf)
+        # moving part
+        b = VR - UR[None, :]
+        ww = VV[:, None] - 2.0 * VU + UU[None, :]
+        Tm = ts_c[:, None]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            tau = np.clip(np.where(ww > 0, -b / ww, 0.0), 0.0, Tm)
+        d2 = RR[None, :] + tau * (2.0 * b + ww * tau)
+        ci, mi = np.nonzero(d2 <= rad2[None, :])
+        if len(ci):
+            lo, hi, contact, inside = self._clip(rows[mi], slack[mi], r0[mi], V[ci] - u[mi],
+                                                 ts_c[ci])
+            k[ci, mi] = np.where(contact, np.where(inside, -hi, lo), np.inf)
+        # standing part, for the candidates that stop within the horizon
+        cs = np.flatnonzero(ts_c < H)
+        if len(cs):
+            Ts = ts_c[cs][:, None]
+            # start s = r0 + w ts: s . s and -u . s
+            ss = (RR[None, :] + 2.0 * Ts * b[cs] + Ts * Ts * ww[cs])
+            bs = -(UR[None, :] + Ts * (VU[cs] - UU[None, :]))
+            span = H - Ts
+            with np.errstate(divide="ignore", invalid="ignore"):
+                tau = np.clip(np.where(UU[None, :] > 0, -bs / UU[None, :], 0.0), 0.0, span)
+            d2 = ss + tau * (2.0 * bs + UU[None, :] * tau)
+            si, mi = np.nonzero(d2 <= rad2[None, :])
+            if len(si):
+                ci = cs[si]
+                start = r0[mi] + (V[ci] - u[mi]) * ts_c[ci][:, None]
+                lo, hi, contact, _ = self._clip(rows[mi], slack[mi], start, -u[mi],
+                                                H - ts_c[ci])
+                key = np.where(contact, lo + ts_c[ci], np.inf)
+                k[ci, mi] = np.minimum(k[ci, mi], key)
+        return k, idx
+
+    def _clip(self, rows, slack, r, w, span):
+        """Cyrus-Beck clip of P relative segments ``r + w tau``, ``tau`` in ``[0, span]``,
+        against the enlarged hulls of table ``rows`` (grown by ``slack``): (lo, hi) of the
+        contact interval, whether there is one, and whether ``r`` is inside already."""
+        N = self._N[:, rows]                                  # (E, P, 2), edge-major
+        C = self._C[:, rows]
+        if self.slack:
+            C = C + slack[None, :] * (np.abs(N).sum(axis=2) > 0)
+        # inside edge e at time tau when den * tau < num
+        num = C - (N[..., 0] * r[:, 0] + N[..., 1] * r[:, 1])
+        den = N[..., 0] * w[:, 0] + N[..., 1] * w[:, 1]
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            lam = num / den
+        neg = den < 0
+        lo = np.where(neg, lam, 0.0).max(axis=0)               # (P,), at least 0
+        pos_ = den > 0
+        hi = np.minimum(np.where(pos_, lam, np.inf).min(axis=0), span)
+        never = (~neg & ~pos_ & (num <= 0)).any(axis=0)
+        contact = (hi - lo > _TIME_EPS) & ~never
+        inside = (num > 0).all(axis=0)
+        return lo, hi, contact, inside
+
+    # -- replanning ---------------------------------------------------------------------
+    def _replan(self, pos: np.ndarray, goal: np.ndarray) -> np.ndarray | None:
+        """The exact shortest path from ``pos`` to ``goal`` among the static obstacles."""
+        if self.problem is not None:
+            if self._planner is None:
+                from ..planning.queries import QueryPlanner
+
+                self._planner = QueryPlanner(self.problem)
+            res = self._planner.plan(pos, goal)
+            ok = res.ok and len(res.path) >= 2
+            return np.asarray(res.path, dtype=float) if ok else None
+        from ..planning.exact import exact_plan
+
+        pk = self.ctx.static_packed
+        polys = [pk.V[pk.off[i]:pk.off[i + 1]] for i in range(pk.count)]
+        length, nodes = exact_plan(polys, pos, goal, self.ctx.world)
+        if not nodes:
+            return None
+        pts = np.concatenate([pk.V, [pos, goal]]) if pk.count else np.asarray([pos, goal])
+        return pts[nodes]
+
+    def _replan_around(self, t: float, pos: np.ndarray, goal: np.ndarray,
+                       standing: list[Sensed]) -> np.ndarray | None:
+        """The exact shortest path from ``pos`` to ``goal`` around the static obstacles and
+        the enlarged shapes of the obstacles standing still, placed where they stand (those
+        that hold the robot left out)."""
+        extra = []
+        for ob in standing:
+            n, c = self.ctx.hull_hp(ob, self.ctx.backoff)
+            here = ob.position(t)
+            if np.all(n @ (pos - here) < c):
+                continue
+            vert = offset_vertices(n, c)
+            if np.all(np.isfinite(vert)):
+                extra.append(vert + here)
+        if not extra:
+            return None
+        from ..planning.exact import exact_plan
+
+        if self.problem is not None:
+            polys = [*self.problem.polygons, *extra]
+        else:
+            pk = self.ctx.static_packed
+            polys = [pk.V[pk.off[i]:pk.off[i + 1]] for i in range(pk.count)] + extra
+        length, nodes = exact_plan(polys, pos, goal, self.ctx.world)
+        if not nodes:
+            return None
+        pts = np.concatenate([*polys, [pos, goal]])
+        return pts[nodes]
+
+    def _static_free(self, P: np.ndarray, Q: np.ndarray) -> np.ndarray:
+        ok = in_world(Q, self.ctx.world, self.ctx.tol)
+        if self.ctx.static_packed.count:
+            sel = np.flatnonzero(ok)
+            ok[sel] = segments_free(P[sel], Q[sel], self.ctx.static_packed, self.ctx.tol)
+        return ok
+
+    # -- the decision -------------------------------------------------------------------
+    def decide(self, t: float, route: Route, known: list[Sensed]) -> Decision:
+        """One velocity-obstacle decision (see :class:`~gwac.online.strategy.Strategy`).
+
+        Parameters
+        ----------
+        t : float
+            Current time, s.
+        route : Route
+            The remaining route (first point: the robot; last point: the goal).
+        known : list of Sensed
+            The sensed obstacles.
+
+        Returns
+        -------
+        Decision
+            A move at the chosen velocity for one sensing period (``cruise``,
+            ``accelerate`` or ``evade``), or standing still for one period (``wait``).
+        """
+        ctx = self.ctx
+        T = ctx.period
+        if t <= 0.0:
+            self._state, self._fast_until, self._v_last = None, -math.inf, np.zeros(2)
+            self._replanned = None
+            self._stuck_since = None
+            self._best_left, self._best_t = math.inf, t
+        pos = route.points[0]
+        events: list[dict] = []
+        if len(route.points) < 2:  # at the goal
+            return Decision(DecisionKind.WAIT, route, np.array([[0.0, t], [0.0, t + T]]),
+                            until=t + T, standing=True, wait_at=pos)
+        target = route.points[1]
+        if not self._static_free(pos[None, :], target[None, :])[0]:
+            path = self._replan(pos, route.points[-1])
+            if path is not None:
+                route = Route(np.vstack([pos[None, :], path[1:]]))
+                target = route.points[1]
+                tail = route.points[1:]
+                same = (self._replanned is not None and len(tail) == len(self._replanned)
+                        and np.allclose(tail, self._replanned, rtol=0.0, atol=1e-9))
+                if not same:  # the same way again (pushed off it again): no new event
+                    events.append({"kind": EventKind.REPLAN, "around": [],
+                                   "path": [_pt(p) for p in route.points]})
+                self._replanned = tail.copy()
+        stood = self._stuck_since
+        if stood is not None and t - max(stood, self._best_t) >= ctx.trap_wait - 1e-9:
+            # no progress for trap_wait s against obstacles standing on the way: a new global
+            # path around the ones standing still (tried again after another trap_wait)
+            self._stuck_since = t
+            standing = [ob for ob in known if ob.stopped]
+            path = self._replan_around(t, pos, route.points[-1], standing)
+            if path is not None:
+                route = Route(np.vstack([pos[None, :], path[1:]]))
+                target = route.points[1]
+                events.append({"kind": EventKind.REPLAN, "around": [ob.index for ob in standing],
+                               "path": [_pt(p) for p in route.points]})
+                self._replanned = route.points[1:].copy()
+                self._best_left, self._best_t = route.length, t
+        dvec = target - pos
+        dist = float(math.hypot(dvec[0], dvec[1]))
+        u = dvec / dist
+        V = self.candidates(pos, target)
+        sp = self._cand_speed
+        aim = self._cand_heading == 0
+        # static check: the first period plus the stopping stretch must be free; then the
+        # candidate moves on until its straight move would meet a static obstacle or the
+        # world's border (checked at a few fractions of the horizon) and stands there. Moves
+        # straight at the target are checked up to it (then they go on along the route).
+        H = self.horizon
+        t_check = T + self.stop_time
+        levels = np.unique(np.clip([t_check, 0.25 * H, 0.5 * H, 0.75 * H, H], t_check, None))
+        reach = sp[None, :] * levels[:, None]                  # (levels, n)
+        ends = pos + V[None, :, :] * levels[:, None, None]
+        clip = aim[None, :] & (reach >= dist)
+        ends[clip] = target
+        ok = self._static_free(np.broadcast_to(pos, ends.shape).reshape(-1, 2),
+                               ends.reshape(-1, 2)).reshape(len(levels), len(V))
+        ok[:, 0] = True
+        ok = np.logical_and.accumulate(ok, axis=0)             # free up to each level
+        static_ok = ok[0]
+        stand = np.where(ok.any(axis=0), levels[np.maximum(ok.sum(axis=0) - 1, 0)], 0.0)
+        stand[aim & (sp * H >= dist)] = H
+        stand[ok[-1]] = H
+        stand[0] = H
+        k, idx = self._contacts(t, pos, V, known, stand)
+        if k.shape[1]:
+            jf = np.argmin(k, axis=1)
+            key = k[np.arange(len(V)), jf]
+            first = np.where(np.isfinite(key), idx[jf], -1)
+        else:
+            key, first = np.full(len(V), np.inf), np.full(len(V), -1)
+        free = static_ok & np.isinf(key)
+        # progress: the component along the direction to the target, capped at cruise speed;
+        # a move that does not stop at the target gets no credit for passing it
+        cap = np.where(aim, ctx.speed, min(ctx.speed, dist / T))
+        progress = np.round(np.minimum(V @ u, cap), 9)
+        some_free = bool(free.any())
+        cand = np.flatnonzero(free if some_free else static_ok)
+        # without a free one: the latest first contact, counted in whole sensing periods (a
+        # contact k periods ahead leaves k periods to act; within that, progress decides)
+        late = np.zeros(len(cand)) if some_free else key[cand]
+        # best: latest contact (all inf when free), most progress, slowest, then the nearest
+        # to the last velocity (of two mirror images about the target direction, keep the
+        # side taken: no zigzag), then the first heading
+        dev = np.round(np.hypot(*(V[cand] - self._v_last).T), 9)
+        order = np.lexsort((self._cand_heading[cand], dev, sp[cand], -progress[cand], -late))
+        i = int(cand[order[0]])
+        self._v_last = V[i].copy()
+        # the preferred velocity (straight at the target at cruise) and what blocks it
+        meets = [int(idx[m]) for m in np.argsort(k[self._pref], kind="stable")
+                 if math.isfinite(k[self._pref, m])] if k.shape[1] else []
+        obstacle = int(first[i]) if first[i] >= 0 else (meets[0] if meets else None)
+        # stuck: the remaining route has not got shorter for a while, and an obstacle
+        # standing still blocks the preferred velocity
+        left = route.length
+        if left < self._best_left - 0.5 * ctx.speed * T:
+            self._best_left, self._best_t = left, t
+        stopped = {ob.index for ob in known if ob.stopped}
+        if any(m in stopped for m in meets):
+            if self._stuck_since is None:
+                self._stuck_since = t
+        else:
+            self._stuck_since = None
+        self.last = {"velocities": V, "free": free, "static_ok": static_ok, "contact": key,
+                     "chosen": i, "target": target}
+        s = float(sp[i])
+        if s == 0.0:
+            knots = np.array([[0.0, t], [0.0, t + T]])
+            kind = DecisionKind.WAIT if some_free else DecisionKind.EVADE
+            self._fast_until = -math.inf
+            new = route
+        elif aim[i] and s * T >= dist - 1e-12:  # straight to the target, ends there
+            knots = np.array([[0.0, t], [dist, t + dist / s]])
+            new = route
+            kind = self._moving_kind(t, s, some_free)
+        else:
+            new = Route(np.vstack([pos[None, :], (pos + V[i] * T)[None, :], route.points[1:]]))
+            knots = np.array([[0.0, t], [s * T, t + T]])
+            kind = self._moving_kind(t, s, some_free)
+        state = (kind, obstacle if kind in (DecisionKind.WAIT, DecisionKind.EVADE) else None)
+        if state != self._state:
+            if kind is DecisionKind.WAIT:
+                events.append({"kind": EventKind.WAIT, "obstacle": obstacle, "duration": T,
+                               "at": _pt(pos)})
+            elif kind is DecisionKind.ACCELERATE:
+                events.append({"kind": EventKind.ACCELERATE, "obstacle": obstacle, "speed": s,
+                               "from": _pt(pos), "to": _pt(new.point_at(knots[-1, 0]))})
+            elif kind is DecisionKind.EVADE:
+                c = float(key[i])
+                ev = {"kind": EventKind.EVADE, "obstacle": obstacle,
+                      "clearance": self._clearance(t, pos, V[i], known),
+                      "contact_in": c if math.isfinite(c) else None, "speed": s}
+                if s == 0.0:
+                    ev["at"] = _pt(pos)
+                else:
+                    ev.update({"from": _pt(pos), "to": _pt(new.point_at(knots[-1, 0]))})
+                events.append(ev)
+            self._state = state
+        return Decision(kind, new, knots, obstacle=obstacle, speed=s, until=t + T,
+                        events=events, meets=meets, standing=s == 0.0,
+                        wait_at=pos if s == 0.0 else None)
+
+    def _clearance(self, t: float, pos: np.ndarray, v: np.ndarray,
+                   known: list[Sensed]) -> float | None:
+        """Smallest predicted distance from the robot moving at ``v`` to the raw shape of a
+        sensed obstacle over the horizon (None when nothing is sensed)."""
+        import shapely
+
+        if not known:
+            return None
+        _, q, u, ts, _ = self._arrays(known)
+        a = pos[None, :] - (q + u * (t - ts)[:, None])
+        b = a + (v[None, :] - u) * self.horizon
+        lines = shapely.linestrings(np.stack([a, b], axis=1))
+        shapes = np.asarray([shapely.Polygon(np.asarray(ob.shape, float)) for ob in known],
+                            dtype=object)
+        return float(np.min(shapely.distance(lines, shapes)))
+
+    def _moving_kind(self, t: float, s: float, free: bool) -> DecisionKind:
+        """``evade`` without a free candidate; ``accelerate`` from a move faster than cruise
+        until ``accelerate_hold`` seconds without one; else ``cruise``."""
+        if not free:
+            return DecisionKind.EVADE
+        if s > self.ctx.speed + 1e-9:
+            self._fast_until = t + self.accelerate_hold
+            return DecisionKind.ACCELERATE
+        if t < self._fast_until - 1e-9:
+            return DecisionKind.ACCELERATE
+        return DecisionKind.CRUISE

@@ -1,0 +1,126 @@
+"""The on-line phase never gives up while moving obstacles are the problem (issue 11).
+
+Every scene here ended ``blocked`` before 0.3.0 (the two repro files are real crowd data, the
+others constructed); each test asserts what the independent audit says of the trajectory,
+not only the run's status.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import gwac
+from gwac.geometry.polygons import goal_tolerance
+from gwac.online.kinds import EventKind, RunStatus
+
+DATA = Path(__file__).parent / "data"
+
+
+def _kinds(run):
+    return [e["kind"] for e in run.events]
+
+
+def _ends_at_goal(run, scn):
+    miss = np.hypot(*(run.trajectory[-1, 1:] - np.asarray(scn.robot.goal)))
+    return miss <= goal_tolerance(scn.world)
+
+
+@pytest.mark.parametrize("name", ["false-reached.json", "crowd-contact.json"])
+def test_real_crowd_repros_reach_the_goal_with_a_clean_audit(name):
+    # false-reached: reported reached 9.5 m from the goal, then (0.2.0) blocked;
+    # crowd-contact: blocked after coming within 0.295 m of a pedestrian (margin 0.3 m) who
+    # appeared between two sensing instants 0.31 m away
+    scn = gwac.load_scenario(DATA / name)
+    run = gwac.simulate(scn, method="exact")
+    assert run.status is RunStatus.REACHED
+    assert _ends_at_goal(run, scn)
+    assert run.audit.ok, run.audit.violations
+    assert run.audit.min_clearance >= scn.margin - 1e-6 * 20
+    assert EventKind.BLOCKED not in _kinds(run)
+
+
+def test_a_person_standing_in_the_only_door_is_waited_for():
+    # stands in the door for 20 s, then walks on: no detour, no other way; the robot keeps
+    # standing (trying again every trap wait) and goes through once the door is free
+    scn = gwac.load_scenario(DATA / "online" / "door1.yaml")
+    run = gwac.simulate(scn)
+    assert run.status is RunStatus.REACHED and _ends_at_goal(run, scn)
+    assert run.audit.ok, run.audit.violations
+    t = run.trajectory
+    through = t[np.flatnonzero(t[:, 1] > 10.0)[0], 0]  # first row past the wall
+    assert through > 20.0  # not before the person left the door
+    assert run.total_wait_s > 10.0
+
+
+def test_a_person_standing_in_a_door_for_good_makes_the_robot_replan_through_another():
+    # the other door is farther than any local detour looks: a new global path around the
+    # standing person
+    scn = gwac.load_scenario(DATA / "online" / "door2.yaml")
+    run = gwac.simulate(scn)
+    assert run.status is RunStatus.REACHED and _ends_at_goal(run, scn)
+    assert run.audit.ok, run.audit.violations
+    replans = [e for e in run.events if e["kind"] == EventKind.REPLAN]
+    assert replans and replans[0]["around"] == [0]
+    x, y = run.trajectory[:, 1], run.trajectory[:, 2]
+    i = np.flatnonzero((x[:-1] < 30.0) & (x[1:] >= 30.0))
+    assert len(i) == 1  # crosses the wall once, by the far door (y in [60, 62])
+    y_cross = np.interp(30.0, x[i[0]:i[0] + 2], y[i[0]:i[0] + 2])
+    assert 60.0 < y_cross < 62.0
+
+
+def test_an_obstacle_appearing_on_the_robot_is_evaded_and_the_run_goes_on():
+    # appears with the robot inside its margin: no safe action exists; the robot takes the
+    # move that keeps the greatest clearance, and the only violation is that unavoidable one
+    scn = gwac.load_scenario(DATA / "online" / "popup.yaml")
+    run = gwac.simulate(scn)
+    assert run.status is RunStatus.REACHED and _ends_at_goal(run, scn)
+    evades = [e for e in run.events if e["kind"] == EventKind.EVADE]
+    assert evades and evades[0]["t"] == pytest.approx(2.05)
+    assert evades[0]["clearance"] < scn.margin
+    v = run.audit.violations
+    assert v and all(x["what"] == "dynamic" and x["index"] == 0 for x in v)
+    assert v[0]["t"] == pytest.approx(2.05)
+    assert all(x["unavoidable"] for x in v)
+    # clearance grows after the evasive moves: not deeper into the obstacle
+    assert run.audit.min_clearance >= evades[0]["clearance"] - 1e-9
+
+
+def _crowd(seed: int, n: int) -> gwac.Scenario:
+    """A small random crowd crossing the robot's way (hexagon people, legs of 0.4 s)."""
+    rng = np.random.default_rng(seed)
+    hexagon = [[0.25 * np.cos(a), 0.25 * np.sin(a)] for a in np.arange(6) * np.pi / 3]
+    obs = []
+    for _ in range(n):
+        p = rng.uniform([1, 1], [11, 7])
+        legs = []
+        for _ in range(int(rng.integers(5, 40))):
+            v = rng.normal(0, 0.8, 2) if rng.random() > 0.2 else np.zeros(2)
+            legs.append({"velocity": v.round(3).tolist(), "duration": 0.4})
+        obs.append({"shape": hexagon, "start": p.round(3).tolist(),
+                    "appear": float(rng.choice([0.0, rng.uniform(0, 8)]).round(2)),
+                    "legs": legs})
+    return gwac.scenario_from_dict({
+        "version": 1, "world": [0, 0, 12, 8], "margin": 0.3, "enlarge": "offset",
+        "robot": {"start": [0.5, 4], "goal": [11.5, 4], "speed": 1, "max_speed": 2,
+                  "sensor_range": 6},
+        "dynamic_obstacles": obs,
+        "planner": {"method": "exact", "dynamic": {"timeout_s": 40}}})
+
+
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(0, 10_000), st.integers(3, 25))
+def test_moving_obstacles_never_end_a_run_before_the_timeout(seed, n):
+    scn = _crowd(seed, n)
+    run = gwac.simulate(scn)
+    assert run.status in (RunStatus.REACHED, RunStatus.TIMEOUT)
+    assert EventKind.BLOCKED not in _kinds(run)
+    if run.status is RunStatus.REACHED:
+        assert _ends_at_goal(run, scn)
+        assert all(v["what"] != "goal" for v in run.audit.violations)
+    else:
+        assert run.trajectory[-1, 0] == pytest.approx(40.0)

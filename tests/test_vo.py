@@ -1,0 +1,295 @@
+"""The ``vo`` strategy (gwac.online.vo): runs judged by the shared simulator and audit, and
+its choice checked against an independent brute-force sampling in time."""
+
+import functools
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import shapely
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from gwac.api import simulate
+from gwac.geometry.polygons import enlarge_polygon
+from gwac.online.context import DynamicContext
+from gwac.online.route import Route, Sensed
+from gwac.online.vo import VOStrategy
+from gwac.planning.queries import QueryPlanner
+from gwac.scenario import load_scenario, scenario_from_dict
+
+DATA = Path(__file__).parent / "data"
+SQ = [[-1, -1], [1, -1], [1, 1], [-1, 1]]
+
+
+def scene(dyn, statics=(), max_speed=3.0, world=(0, 0, 100, 100), start=(5, 50), goal=(95, 50),
+          margin=1.0, enlarge="bbox"):
+    return scenario_from_dict({
+        "version": 1, "world": list(world), "margin": margin, "enlarge": enlarge,
+        "robot": {"start": list(start), "goal": list(goal), "speed": 1.5,
+                  "max_speed": max_speed, "sensor_range": 20.0},
+        "static_obstacles": [list(map(list, p)) for p in statics],
+        "dynamic_obstacles": dyn,
+        "planner": {"method": "exact"},
+    })
+
+
+def mover(start, velocity, duration=200.0, shape=SQ):
+    return {"shape": shape, "start": list(start),
+            "legs": [{"velocity": list(velocity), "duration": duration}]}
+
+
+def check(scn, run):
+    """A vo run that must reach: status, audit, the trajectory ends at the goal, speeds."""
+    assert run.strategy == "vo"
+    assert run.status == "reached", run.reason
+    assert run.audit.ok, run.audit.violations
+    tr = run.trajectory
+    assert np.allclose(tr[-1, 1:], scn.robot.goal)
+    assert np.all(np.diff(tr[:, 0]) > 0)
+    seg = np.hypot(*np.diff(tr[:, 1:], axis=0).T)
+    assert np.max(seg / np.diff(tr[:, 0])) <= scn.robot.max_speed + 1e-6
+
+
+def test_empty_scene_goes_straight_at_cruise():
+    scn = scene([])
+    run = simulate(scn, method="exact", strategy="vo")
+    check(scn, run)
+    straight = math.dist(scn.robot.start, scn.robot.goal) / scn.robot.speed
+    assert abs(run.arrival_time_s - straight) <= scn.planner.dynamic.sensing_period
+    assert run.distance_m == pytest.approx(math.dist(scn.robot.start, scn.robot.goal))
+    assert [e["kind"] for e in run.events] == ["reached"]
+
+
+def test_head_on_obstacle_is_passed():
+    scn = scene([mover([60, 50], [-1.0, 0.0])])
+    run = simulate(scn, method="exact", strategy="vo")
+    check(scn, run)
+    assert 0 in run.conflicting  # it blocked the straight velocity at some decision
+    # it left the straight line to get past
+    assert np.max(np.abs(run.trajectory[:, 2] - 50.0)) > 2.0
+
+
+def test_crossing_obstacles():
+    # each would be on the robot's straight way (y = 50) when a robot at cruise gets there
+    def crossing(x, v):
+        t = (x - 5) / 1.5
+        return mover([x - v[0] * t, 50 - v[1] * t], v)
+
+    dyn = [crossing(30, [0.0, 1.0]), crossing(50, [0.0, -1.2]), crossing(60, [-0.5, 0.5]),
+           crossing(70, [0.0, 0.8]), crossing(85, [0.0, -0.6])]
+    scn = scene(dyn)
+    run = simulate(scn, method="exact", strategy="vo")
+    check(scn, run)
+    assert len(run.conflicting) >= 3  # they blocked the straight velocity
+
+
+@pytest.mark.parametrize("name", ["fig5", "env1", "env2"])
+def test_paper_like_scenes(name):
+    scn = load_scenario(name)
+    run = simulate(scn, method="exact", strategy="vo")
+    check(scn, run)
+
+
+@pytest.mark.parametrize("name", ["crowd-contact.json", "false-reached.json"])
+def test_recorded_crowds(name):
+    scn = load_scenario(DATA / name)
+    run = simulate(scn, method="exact", strategy="vo")
+    check(scn, run)
+
+
+BOX = [[18, 6], [22, 6], [22, 14], [18, 14]]
+
+
+@pytest.mark.parametrize("with_problem", [True, False])
+def test_replans_when_the_target_is_hidden(with_problem):
+    scn = scene([], statics=[BOX], world=(0, 0, 40, 20), start=(5, 10), goal=(35, 10))
+    ctx = DynamicContext.from_problem(scn)
+    if not with_problem:  # replanning from the context's packed static obstacles alone
+        ctx.problem = None
+    vo = VOStrategy(ctx)
+    assert (vo.problem is not None) == with_problem
+    pos = np.array([20.0, 16.5])  # above the box: the segment to (17, 5) crosses it
+    route = Route([pos, [17, 5], [23, 5], [35, 10]])
+    d = vo.decide(3.0, route, [])
+    assert any(e["kind"] == "replan" for e in d.events)
+    expected = QueryPlanner(scn).plan(pos, (35, 10))
+    assert expected.ok
+    assert np.allclose(d.route.points[0], pos) and np.allclose(d.route.points[-1], (35, 10))
+    # the move lies on the new exact path: same length from the robot to the goal
+    assert d.route.length == pytest.approx(expected.length)
+    assert d.kind == "cruise" and d.speed == pytest.approx(scn.robot.speed)
+
+
+CORNER = [(x0, speed) for x0 in (24, 26, 28, 30) for speed in (0.8, 1.2)]
+
+
+@functools.cache
+def corner_run(x0, speed):
+    """A person walks along the top of the box towards the robot, over the corner it heads
+    for."""
+    scn = scene([mover([x0, 15.5], [-speed, 0.0])], statics=[BOX], world=(0, 0, 40, 20),
+                start=(5, 10), goal=(35, 10), margin=0.5)
+    return scn, simulate(scn, method="exact", strategy="vo")
+
+
+@pytest.mark.parametrize(("x0", "speed"), CORNER)
+def test_person_along_the_box_against_the_robot(x0, speed):
+    scn, run = corner_run(x0, speed)
+    check(scn, run)
+    # it goes round the person, not in front of it all the way back
+    assert run.arrival_time_s < 2.0 * run.plan.length / scn.robot.speed
+    qp = QueryPlanner(scn)
+    for e in run.events:  # a replan is the exact shortest path from where the robot stood
+        if e["kind"] == "replan":
+            path = np.asarray(e["path"])
+            assert np.allclose(path[-1], scn.robot.goal)
+            expected = qp.plan(path[0], scn.robot.goal)
+            assert np.sum(np.hypot(*np.diff(path, axis=0).T)) == pytest.approx(expected.length)
+
+
+def test_pushed_round_the_corner_it_replans():
+    # in some of those runs the person pushes the robot back round the corner, where the next
+    # vertex is hidden behind the box
+    assert any(e["kind"] == "replan" for c in CORNER for e in corner_run(*c)[1].events)
+
+
+def test_replans_around_a_person_standing_in_the_way():
+    # the shortest way goes over the box, where a person stands between box and world border
+    big = (np.array(SQ) * 2).tolist()
+    scn = scene([mover([20, 16.5], [0.0, 0.0], shape=big)], statics=[BOX],
+                world=(0, 0, 40, 19), start=(5, 11), goal=(35, 11), margin=0.5)
+    run = simulate(scn, method="exact", strategy="vo")
+    assert np.all(run.plan.path[:, 1] >= 11)  # planned over the top
+    check(scn, run)
+    around = [e for e in run.events if e["kind"] == "replan" and e["around"] == [0]]
+    assert around
+    path = np.asarray(around[0]["path"])
+    assert np.min(path[:, 1]) < 6  # the new way goes under the box
+    assert np.max(run.trajectory[run.trajectory[:, 0] > around[0]["t"], 2]) < 15.0
+
+
+def test_static_scene_with_movers_near_the_box():
+    dyn = [mover([23, 4.0], [-0.8, 0.0]), mover([15, 16.0], [0.8, 0.0]),
+           mover([30, 3], [-0.3, 0.6])]
+    scn = scene(dyn, statics=[BOX], world=(0, 0, 40, 20), start=(5, 10), goal=(35, 10),
+                margin=0.5)
+    run = simulate(scn, method="exact", strategy="vo")
+    check(scn, run)
+
+
+def test_goal_within_one_period_is_reached_exactly():
+    scn = scene([], start=(50, 50), goal=(50.1, 50))  # 0.1 m at 1.5 m/s: one short move
+    run = simulate(scn, method="exact", strategy="vo")
+    check(scn, run)
+    assert run.arrival_time_s == pytest.approx(0.1 / 1.5)
+
+
+def _ring(n=8, radius=2.9):
+    ang = 2 * np.pi * np.arange(n) / n
+    return [mover([50 + radius * math.cos(a), 50 + radius * math.sin(a)], [0.0, 0.0])
+            for a in ang]
+
+
+def _sensed(scn, t=0.0):
+    return [Sensed(k, t, np.asarray(o.start, float), np.asarray(o.legs[0].velocity, float),
+                   np.asarray(o.shape, float)) for k, o in enumerate(scn.dynamic_obstacles)]
+
+
+def test_stands_when_only_standing_is_free():
+    # people standing all around: every move meets one within the horizon, standing does not
+    scn = scene(_ring(), start=(50, 50), goal=(90, 50))
+    vo = VOStrategy(DynamicContext.from_problem(scn))
+    known = _sensed(scn)
+    route = Route([[50, 50], [90, 50]])
+    d = vo.decide(1.0, route, known)
+    assert d.kind == "wait" and d.standing and d.speed == 0.0
+    assert np.allclose(d.knots, [[0, 1.0], [0, 1.0 + scn.planner.dynamic.sensing_period]])
+    assert [e["kind"] for e in d.events] == ["wait"]
+    assert d.obstacle in d.meets and d.meets[0] == 0  # the one straight ahead, first
+    again = vo.decide(1.1, route, known)  # still standing: no new event
+    assert again.kind == "wait" and again.events == []
+
+
+def test_evades_out_of_an_obstacle_that_holds_it():
+    # an obstacle appeared on the robot: no velocity is free; the one that leaves it soonest
+    scn = scene([mover([50.5, 50.0], [0.0, 0.0])], start=(50, 50), goal=(90, 50))
+    vo = VOStrategy(DynamicContext.from_problem(scn))
+    d = vo.decide(0.0, Route([[50, 50], [90, 50]]), _sensed(scn))
+    assert d.kind == "evade" and [e["kind"] for e in d.events] == ["evade"]
+    ev = d.events[0]
+    assert ev["obstacle"] == 0 and ev["contact_in"] < 0  # it is inside already
+    assert 0.0 <= ev["clearance"] < scn.margin
+    assert d.speed == pytest.approx(scn.robot.max_speed)
+    step = d.route.point_at(d.knots[-1, 0]) - np.array([50.0, 50.0])
+    assert step[0] < 0  # away from the obstacle's centre, at 50.5
+
+
+def test_events_are_few():
+    scn = scene([mover([60, 50], [-1.0, 0.0])])
+    run = simulate(scn, method="exact", strategy="vo")
+    decisions = [e for e in run.events if e["kind"] not in ("detect", "reached")]
+    assert len(decisions) <= 10
+    assert len(run.decision_times_s) > 10 * len(decisions)
+
+
+# -- the choice, against brute force ------------------------------------------------------
+
+H = 3.0
+SAMPLES = 1200
+
+
+def _brute_free(pos, vel, obs, polys, grow):
+    """Sampled in time: moving at ``vel`` for ``H`` s, the robot stays out of every polygon
+    (grown by ``grow``; negative: shrunk) at every sample."""
+    tau = np.linspace(0.0, H, SAMPLES)
+    free = np.ones(len(vel), dtype=bool)
+    for ob, poly in zip(obs, polys, strict=True):
+        g = poly.buffer(grow, join_style="mitre") if grow else poly
+        # relative to the obstacle's reference point, as a (n, SAMPLES) array of points
+        rel = (pos - ob.q)[None, None, :] + (vel[:, None, :] - ob.v[None, None, :]) \
+            * tau[None, :, None]
+        inside = shapely.contains_xy(g, rel[..., 0].ravel(), rel[..., 1].ravel())
+        free &= ~inside.reshape(len(vel), SAMPLES).any(axis=1)
+    return free
+
+
+obstacle = st.tuples(st.floats(-8, 8), st.floats(-8, 8), st.floats(-2.5, 2.5),
+                     st.floats(-2.5, 2.5), st.floats(0.3, 1.5))
+
+
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(obs=st.lists(obstacle, min_size=1, max_size=8), heading=st.floats(0, 2 * math.pi),
+       mode=st.sampled_from(["bbox", "offset"]))
+def test_chosen_velocity_is_free_when_some_is(obs, heading, mode):
+    pos = np.array([50.0, 50.0])
+    target = pos + 30.0 * np.array([math.cos(heading), math.sin(heading)])
+    dyn = [mover([50 + x, 50 + y], [vx, vy], shape=(np.array(SQ) * s).tolist())
+           for x, y, vx, vy, s in obs]
+    scn = scene(dyn, start=pos.tolist(), goal=target.tolist(), margin=0.4, enlarge=mode)
+    ctx = DynamicContext.from_problem(scn)
+    vo = VOStrategy(ctx, horizon=H)
+    known = [Sensed(k, 0.0, np.array([50 + x, 50 + y]), np.array([vx, vy]),
+                    np.asarray(dyn[k]["shape"], float)) for k, (x, y, vx, vy, _) in enumerate(obs)]
+    t = 0.0
+    d = vo.decide(t, Route([pos, target]), known)
+    # the chosen velocity, from the decision itself
+    (_, t0), (s1, t1) = d.knots[0], d.knots[1]
+    v = (d.route.point_at(s1) - pos) / (t1 - t0)
+    # the enlarged convex shapes, independently (shapely's hull of the enlargement)
+    polys = [shapely.Polygon(enlarge_polygon(ob.shape, scn.margin, mode)).convex_hull
+             for ob in known]
+    cands = vo.candidates(pos, target)
+    # sampled, a path that enters a shape has a sample within half a step of it: the shapes
+    # grown by that much catch every contact, so "free" here is free exactly
+    step = (scn.robot.max_speed + 2.5 * math.sqrt(2)) * H / (SAMPLES - 1)
+    some_free = _brute_free(pos, cands, known, polys, 0.5 * step + 1e-9).any()
+    if some_free:
+        assert d.kind != "evade"
+        assert _brute_free(pos, v[None, :], known, polys, -1e-7)[0], (v, d.kind)
+        # and it is the one that makes most progress at up to cruise among the free ones
+        u = (target - pos) / np.hypot(*(target - pos))
+        free_exact = vo.last["free"]
+        best = np.max(np.minimum(cands[free_exact] @ u, scn.robot.speed))
+        assert min(v @ u, scn.robot.speed) == pytest.approx(best, abs=1e-9)
