@@ -38,6 +38,7 @@ nav:
       - The on-line phase: online.md
   - Figures and the demo: figures.md
   - Benchmarks: benchmarks.md
+  - Crowds benchmark: crowds-benchmark.md
   - Architecture: architecture.md
   - API reference:
       - Contents: api/index.md
