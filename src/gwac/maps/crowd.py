@@ -59,7 +59,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import OptionError, ScenarioError
-from ..scenario.io import load_scenario, scenario_from_dict, scenario_to_dict
+from ..scenario.io import load_scenario, read_text, scenario_from_dict, scenario_to_dict
 from ..scenario.models import Scenario
 
 __all__ = ["Crowd", "CrowdWindow", "load_crowd", "crowd_scenario", "body_polygon",
@@ -352,18 +352,7 @@ def load_crowd(source: str | Path, *, dt: float | None = None,
     """
     path = crowd_path(source)
     label = str(source)
-    try:
-        raw = path.read_bytes()
-    except IsADirectoryError:
-        raise ScenarioError("is a directory, not a file", source=label) from None
-    except OSError as exc:
-        raise ScenarioError(f"cannot read file ({exc.strerror})", source=label) from None
-    if b"\x00" in raw:
-        raise ScenarioError("not a text file (binary data)", source=label)
-    try:
-        text = raw.decode("utf-8-sig")
-    except UnicodeDecodeError:
-        raise ScenarioError("not a text file (not valid UTF-8)", source=label) from None
+    text = read_text(path, label)
     first = next((ln for ln in text.splitlines() if ln.strip()), None)
     if first is None:
         raise ScenarioError("file is empty", source=label)

@@ -36,6 +36,7 @@ from .models import Scenario
 __all__ = [
     "load_scenario", "scenario_from_dict", "scenario_to_dict", "save_scenario",
     "builtin_names", "builtin_path", "resolve_source", "scenario_json_schema", "parse_text",
+    "read_text",
 ]
 
 
@@ -201,6 +202,39 @@ def resolve_source(source: str | Path) -> Path:
     raise ScenarioError("no such file", source=str(source))
 
 
+def read_text(path: Path, label: str) -> str:
+    """The text of a UTF-8 file (a BOM is dropped), or one-line errors for what is not.
+
+    Parameters
+    ----------
+    path : Path
+        The file.
+    label : str
+        How the file is named in the errors.
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    ScenarioError
+        For a folder, an unreadable file, binary data or text that is not UTF-8.
+    """
+    try:
+        raw = path.read_bytes()
+    except IsADirectoryError:
+        raise ScenarioError("is a directory, not a file", source=label) from None
+    except OSError as exc:
+        raise ScenarioError(f"cannot read file ({exc.strerror})", source=label) from None
+    if b"\x00" in raw:
+        raise ScenarioError("not a text file (binary data)", source=label)
+    try:
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        raise ScenarioError("not a text file (not valid UTF-8)", source=label) from None
+
+
 def load_scenario(source: str | Path) -> Scenario:
     """Read, validate and return a scenario.
 
@@ -227,18 +261,7 @@ def load_scenario(source: str | Path) -> Scenario:
         raise ScenarioError(
             f"unknown file type {suffix or '(none)'!r} (use .yaml, .yml or .json)", source=label
         )
-    try:
-        raw = path.read_bytes()
-    except IsADirectoryError:
-        raise ScenarioError("is a directory, not a file", source=label) from None
-    except OSError as exc:
-        raise ScenarioError(f"cannot read file ({exc.strerror})", source=label) from None
-    if b"\x00" in raw:
-        raise ScenarioError("not a text file (binary data)", source=label)
-    try:
-        text = raw.decode("utf-8-sig")
-    except UnicodeDecodeError:
-        raise ScenarioError("not a text file (not valid UTF-8)", source=label) from None
+    text = read_text(path, label)
     if not text.strip():
         raise ScenarioError("file is empty", source=label)
     try:
