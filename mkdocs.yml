@@ -39,6 +39,7 @@ nav:
   - Figures and the demo: figures.md
   - Benchmarks: benchmarks.md
   - Crowds benchmark: crowds-benchmark.md
+  - Benchmark experiments: bench.md
   - Architecture: architecture.md
   - API reference:
       - Contents: api/index.md
@@ -50,6 +51,7 @@ nav:
       - gwac.planning: api/planning.md
       - gwac.online: api/online.md
       - gwac.maps: api/maps.md
+      - gwac.bench: api/bench.md
       - gwac.plotting: api/plotting.md
       - gwac.cli: api/cli.md
   - Changelog: changelog.md
