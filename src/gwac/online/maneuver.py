@@ -7,6 +7,7 @@ module does not import :mod:`gwac.online.decide`, which calls it."""
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -63,11 +64,14 @@ def _maneuver(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
         if (math.dist(c, pos) <= reach or math.dist(c, here) <= reach) and \
                 not _inside(pos, poly, ctx.tol):
             others.append(poly)
+    pairs = None
     for shape in shapes:
         if _inside(pos, shape, ctx.tol):
             continue
+        if pairs is None:
+            pairs = _FixedPairs(ctx, pos, route, others, shapes, radius)
         detour = _local_dijkstra(ctx, pos, route, [shape, *others], radius, xmin, ymin, xmax,
-                                 ymax)
+                                 ymax, pairs)
         if detour is None:
             continue
         path, rejoin = detour
@@ -88,11 +92,78 @@ def _maneuver(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
     return None
 
 
-def _local_dijkstra(ctx, pos, route: Route, shapes, radius, xmin, ymin, xmax, ymax):
+class _FixedPairs:
+    """Segment tests shared by the local graphs of one :func:`_maneuver` call.
+
+    Its graphs (one per shape of the obstacle to go round) have the same other obstacles
+    (``others``), robot position and route; their nodes other than the shape's own ring are
+    drawn from the same set: the robot, the others' rings, the static nodes near the robot or
+    a shape's centre, the route's vertices. Whether the segment between two of those avoids
+    ``others`` and the static obstacles is tested once (lazily) and reused; a segment enters
+    the union of polygons exactly when it enters one of them, so the graphs are the ones
+    testing every pair against all polygons at once.
+    """
+
+    def __init__(self, ctx: DynamicContext, pos: np.ndarray, route: Route,
+                 others: list[np.ndarray], shapes: list[np.ndarray], radius: float):
+        self.ctx = ctx
+        self.rings = [_push_out(p, ctx.backoff) for p in others]
+        self.packed = pack_polygons(others)
+        n_ring = sum(len(r) for r in self.rings)
+        sn = ctx.static_nodes
+        slot = np.full(len(sn), -1, dtype=np.int64)
+        if len(sn):
+            close = np.hypot(*(sn - pos).T) <= radius
+            for shape in shapes:
+                close |= np.hypot(*(sn - shape.mean(axis=0)).T) <= radius
+            idx = np.flatnonzero(close)
+            slot[idx] = 1 + n_ring + np.arange(len(idx))
+            n_sn = len(idx)
+        else:
+            n_sn = 0
+        self.ring_ids = 1 + np.arange(n_ring, dtype=np.int64)
+        self.sn_slot = slot
+        n_rv = len(route.points) - 1
+        self.rv_ids = 1 + n_ring + n_sn + np.arange(n_rv, dtype=np.int64)
+        size = 1 + n_ring + n_sn + n_rv
+        #: -1 not tested yet, else whether the segment (lower id first) avoids them all
+        self.state = np.full((size, size), -1, dtype=np.int8)
+
+    def free(self, P: np.ndarray, Q: np.ndarray) -> np.ndarray:
+        """Segments ``P[i]``-``Q[i]`` that enter neither the other obstacles nor a static one."""
+        ctx = self.ctx
+        f = segments_free(P, Q, self.packed, ctx.tol)
+        if ctx.static_packed.count:
+            sel = np.flatnonzero(f)
+            f[sel] = segments_free(P[sel], Q[sel], ctx.static_packed, ctx.tol)
+        return f
+
+
+def _pairs_of(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """``np.triu_indices(n, 1)`` (read-only and cached up to 512 nodes)."""
+    return _pairs_cached(n) if n <= 512 else np.triu_indices(n, 1)
+
+
+@functools.lru_cache(maxsize=32)
+def _pairs_cached(n: int) -> tuple[np.ndarray, np.ndarray]:
+    ii, jj = np.triu_indices(n, 1)
+    ii.flags.writeable = False
+    jj.flags.writeable = False
+    return ii, jj
+
+
+def _local_dijkstra(ctx, pos, route: Route, shapes, radius, xmin, ymin, xmax, ymax,
+                    pairs: _FixedPairs | None = None):
     """Shortest detour from ``pos`` around the convex ``shapes`` (the first one the obstacle
-    to go round) to a later route vertex, or None."""
+    to go round) to a later route vertex, or None.
+
+    ``pairs``, when given, holds the tests of the segments between nodes that do not depend
+    on ``shapes[0]`` (``shapes[1:]`` must be its ``others``)."""
     tol = ctx.tol
-    ring = np.vstack([_push_out(p, ctx.backoff) for p in shapes])
+    if pairs is None:
+        ring = np.vstack([_push_out(p, ctx.backoff) for p in shapes])
+    else:
+        ring = np.vstack([_push_out(shapes[0], ctx.backoff), *pairs.rings])
     sn = ctx.static_nodes
     centre = shapes[0].mean(axis=0)
     if len(sn):
@@ -101,13 +172,21 @@ def _local_dijkstra(ctx, pos, route: Route, shapes, radius, xmin, ymin, xmax, ym
     else:
         near = np.zeros((0, 2))
     cand = np.vstack([ring, near]) if len(near) else ring
-    cand = cand[in_world(cand, (xmin, ymin, xmax, ymax), tol)]
+    keep = in_world(cand, (xmin, ymin, xmax, ymax), tol)
+    cand = cand[keep]
+    if pairs is not None:
+        n_own = len(ring) - len(pairs.ring_ids)
+        ids = np.concatenate([np.full(n_own, -1, dtype=np.int64), pairs.ring_ids,
+                              pairs.sn_slot[close] if len(near) else np.zeros(0, np.int64)])
+        ids = ids[keep]
     ob_packed = pack_polygons(shapes)
     if len(cand):
         bad = points_strictly_inside(cand, ob_packed, tol).any(axis=1)
         if ctx.static_packed.count:
             bad |= points_strictly_inside(cand, ctx.static_packed, tol).any(axis=1)
         cand = cand[~bad]
+        if pairs is not None:
+            ids = ids[~bad]
     # Rejoin candidates: route vertices after which the route stays clear of the shape.
     rv = route.points[1:]
     nseg = len(rv)
@@ -121,15 +200,36 @@ def _local_dijkstra(ctx, pos, route: Route, shapes, radius, xmin, ymin, xmax, ym
     remaining = route.length - route.S[1:]
     nodes = np.vstack([pos[None, :], cand, rv])
     n = len(nodes)
-    ii, jj = np.triu_indices(n, 1)
+    ii, jj = _pairs_of(n)
     P, Qp = nodes[ii], nodes[jj]
-    free = segments_free(P, Qp, ob_packed, tol)
-    if ctx.static_packed.count:
+    if pairs is None:
+        free = segments_free(P, Qp, ob_packed, tol)
+        if ctx.static_packed.count:
+            sel = np.flatnonzero(free)
+            free[sel] = segments_free(P[sel], Qp[sel], ctx.static_packed, tol)
+    else:
+        free = segments_free(P, Qp, pack_polygons(shapes[:1]), tol)
+        gid = np.concatenate([[0], ids, pairs.rv_ids])
         sel = np.flatnonzero(free)
-        free[sel] = segments_free(P[sel], Qp[sel], ctx.static_packed, tol)
-    w = np.hypot(*(P - Qp).T)
+        gi, gj = gid[ii[sel]], gid[jj[sel]]
+        shared = (gi >= 0) & (gj >= 0)
+        st = np.full(len(sel), -1, dtype=np.int8)
+        st[shared] = pairs.state[gi[shared], gj[shared]]
+        todo = st < 0
+        val = st > 0
+        val[todo] = pairs.free(P[sel[todo]], Qp[sel[todo]])
+        put = todo & shared
+        pairs.state[gi[put], gj[put]] = val[put]
+        free[sel] = val
+    # the free edges, row by row (``ii`` ascending, ``jj`` ascending in a row): the CSR
+    # arrays of ``csr_matrix((w, (ii, jj)))``, built directly
+    fi = np.flatnonzero(free)
+    dd = P[fi] - Qp[fi]
+    w = np.hypot(dd[:, 0], dd[:, 1])
     w = np.where(w > 0, w, 1e-12)
-    m = csr_matrix((w[free], (ii[free], jj[free])), shape=(n, n))
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(np.bincount(ii[fi], minlength=n), out=indptr[1:])
+    m = csr_matrix((w, jj[fi], indptr), shape=(n, n))
     dist, pred = dijkstra(m, directed=False, indices=0, return_predecessors=True)
     base = 1 + len(cand)
     best, bi = math.inf, -1
@@ -180,12 +280,15 @@ def _evade(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
     plain = _in_slack_ring(ctx, pos, known, t0)
     for i in np.flatnonzero(free):
         e = cand[i]
-        pts = [pos, e, *route.points[1:]] if back[i] else [pos, e, *route.points]
-        r = Route(pts)
         d = float(np.hypot(*(e - pos)))
-        fm = forbidden_map(ctx, r, known, t0, plain)
         t_arr = t0 + d / vmax
         far = t_arr + 10.0
+        # its score is at most (far - t_arr) - 0.01 d: one that cannot beat the best so far
+        # (the first best is kept) needs no forbidden map
+        if best is not None and (far - t_arr) - 0.01 * d < best[0]:
+            continue
+        r = Route(np.vstack([pos, e, route.points[1:] if back[i] else route.points]))
+        fm = forbidden_map(ctx, r, known, t0, plain)
         th, _, kh = fm.first_hit(np.array([[0.0, t0], [d, t_arr], [d, far]]))
         if kh >= 0 and th <= t_arr + 2 * ctx.period:
             continue
@@ -253,16 +356,27 @@ def _keep_clear(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed
         a = np.broadcast_to((pos - q0)[:, None, :], (len(near), len(vel), 2))
         m = a + (vel[None, :, :] - bv[:, None, :]) * move
         e = m - bv[:, None, :] * (H - move)
-        shapes = np.repeat(np.array([shapely.Polygon(b.shape) for b in near], dtype=object),
-                           len(vel))
-        seg1 = shapely.linestrings(np.stack([a, m], axis=2).reshape(-1, 2, 2))
-        seg2 = shapely.linestrings(np.stack([m, e], axis=2).reshape(-1, 2, 2))
-        d = np.minimum(shapely.distance(seg1, shapes), shapely.distance(seg2, shapes))
-        clear = d.reshape(len(near), len(vel)).min(axis=0)
+        polys = np.array([shapely.Polygon(b.shape) for b in near], dtype=object)
+        seg1 = np.stack([a, m], axis=2)                             # (k, c, 2, 2)
+        seg2 = np.stack([m, e], axis=2)
+        # Only a clearance below ``margin`` changes a candidate's score: a pair whose pieces
+        # stay farther than margin from the obstacle's reference disc (a lower bound of the
+        # distance to its shape) needs no exact distance, except for the chosen candidate,
+        # whose clearance is reported (all its pairs are measured below).
+        rad = np.array([float(np.max(np.hypot(*b.shape.T))) for b in near])
+        lb = np.minimum(_origin_dist(a, m), _origin_dist(m, e)) - rad[:, None]
+        d = np.full((len(near), len(vel)), np.inf)
+        _exact_dist(d, lb < ctx.margin + 1e-6 * (1.0 + ctx.margin), seg1, seg2, polys)
+        clear = d.min(axis=0)
     nxt = route.points[1] if len(route.points) > 1 else pos
     score = np.minimum(clear, ctx.margin)
     togo = np.hypot(*(ends - nxt).T)
     best = int(np.lexsort((togo, -score))[0])
+    if near:
+        col = np.zeros_like(d, dtype=bool)
+        col[:, best] = ~np.isfinite(d[:, best])
+        _exact_dist(d, col, seg1, seg2, polys)
+        clear[best] = d[:, best].min()
     c = float(clear[best])
     v = vel[best]
     ev = {"kind": EventKind.EVADE, "obstacle": j, "clearance": c if math.isfinite(c) else None}
@@ -282,6 +396,31 @@ def _keep_clear(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed
     ev.update({"from": _pt(pos), "to": _pt(e), "speed": sp})
     return Decision(DecisionKind.EVADE, r, knots, obstacle=j, speed=sp,
                     until=t0 + ctx.period, events=[ev])
+
+
+def _origin_dist(p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Distance from the origin to each segment ``p[...]``-``q[...]`` (shape ``p.shape[:-1]``)."""
+    u = q - p
+    uu = np.einsum("...i,...i->...", u, u)
+    pu = np.einsum("...i,...i->...", p, u)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t = np.where(uu > 0, np.clip(-pu / np.where(uu > 0, uu, 1.0), 0.0, 1.0), 0.0)
+    x = p + t[..., None] * u
+    return np.hypot(x[..., 0], x[..., 1])
+
+
+def _exact_dist(d: np.ndarray, sel: np.ndarray, seg1: np.ndarray, seg2: np.ndarray,
+                polys: np.ndarray) -> None:
+    """Fill ``d[sel]`` (obstacle x candidate) with the shapely distance of the two pieces of
+    each selected pair to the obstacle's shape (the smaller one)."""
+    import shapely
+
+    rows, cols = np.nonzero(sel)
+    if not len(rows):
+        return
+    sh = polys[rows]
+    d[rows, cols] = np.minimum(shapely.distance(shapely.linestrings(seg1[rows, cols]), sh),
+                               shapely.distance(shapely.linestrings(seg2[rows, cols]), sh))
 
 
 def _replan_around(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],

@@ -1,0 +1,142 @@
+"""The shortcuts of gwac.online.maneuver give the results of the plain computations.
+
+- ``_local_dijkstra`` with a ``_FixedPairs`` (segment tests shared by the shapes of one
+  maneuver) gives the detour of testing every pair against all polygons at once;
+- ``_keep_clear`` measuring only the pairs that can be nearer than ``margin`` takes the move
+  (and reports the clearance) of measuring all of them;
+- ``_evade`` skipping candidates that cannot beat the best so far takes the candidate of
+  scoring them all.
+"""
+
+import math
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from gwac.geometry import convex_hull
+from gwac.online import DynamicContext, Route, Sensed
+from gwac.online import maneuver as man
+from gwac.online.forbidden import _in_slack_ring, forbidden_map
+from gwac.scenario import scenario_from_dict
+
+
+def _hexagon(r=0.25):
+    R = r / math.cos(math.pi / 6)
+    a = np.arange(6) * (math.pi / 3)
+    return np.column_stack([R * np.cos(a), R * np.sin(a)])
+
+
+def _ctx(statics=()):
+    scn = scenario_from_dict({
+        "version": 1, "world": [0, 0, 15, 15], "margin": 0.3, "enlarge": "offset",
+        "robot": {"start": [0.3, 7.0], "goal": [14.7, 8.0], "speed": 1.0, "max_speed": 2.0,
+                  "sensor_range": 6.0},
+        "static_obstacles": [list(map(list, p)) for p in statics],
+    })
+    return DynamicContext.from_problem(scn)
+
+
+BOX = [[6.0, 2.0], [7.0, 2.0], [7.0, 3.5], [6.0, 3.5]]
+
+
+def _crowd(rng, n, moving):
+    """``n`` sensed hexagons around the middle, some moving."""
+    out = []
+    for k in range(n):
+        q = rng.uniform([3.0, 4.0], [12.0, 11.0])
+        v = rng.uniform(-1.5, 1.5, 2) if rng.random() < moving else np.zeros(2)
+        out.append(Sensed(k, 0.0, q, v, _hexagon()))
+    return out
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(0, 40), st.booleans())
+def test_shared_pair_tests_give_the_same_detours(seed, n_others, static):
+    rng = np.random.default_rng(seed)
+    ctx = _ctx([BOX] if static else ())
+    pos = np.array([rng.uniform(1.0, 3.0), rng.uniform(5.0, 10.0)])
+    route = Route([pos, [7.5, rng.uniform(6.0, 9.0)], [14.7, 8.0]])
+    hull = convex_hull(_hexagon(0.25 + 0.3 + 0.1))
+    here = np.array([rng.uniform(3.5, 6.0), rng.uniform(5.0, 10.0)])
+    v = rng.uniform(-1.5, 1.5, 2)
+    shapes = [hull + here] + [convex_hull(np.vstack([hull + here, hull + here + v * h]))
+                              for h in (2.0, 5.0, 10.0)]
+    others = [hull + rng.uniform([2.0, 2.0], [13.0, 13.0]) for _ in range(n_others)]
+    others = [p for p in others if not man._inside(pos, p, ctx.tol)]
+    radius = 2.0 * 0.7 + 4.0 * ctx.margin + 20.0
+    pairs = man._FixedPairs(ctx, pos, route, others, shapes, radius)
+    for shape in shapes:
+        if man._inside(pos, shape, ctx.tol):
+            continue
+        args = (ctx, pos, route, [shape, *others], radius, *ctx.world)
+        got, ref = man._local_dijkstra(*args, pairs), man._local_dijkstra(*args)
+        assert (got is None) == (ref is None)
+        if ref is not None:
+            assert np.array_equal(got[0], ref[0]) and np.array_equal(got[1], ref[1])
+
+
+def _same_decision(a, b):
+    assert a.kind == b.kind and a.speed == b.speed and a.until == b.until
+    assert np.array_equal(a.knots, b.knots)
+    assert np.array_equal(a.route.points, b.route.points)
+    assert a.events == b.events
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(1, 60))
+def test_keep_clear_measures_what_matters(seed, n):
+    rng = np.random.default_rng(seed)
+    ctx = _ctx()
+    pos = rng.uniform([4.0, 5.0], [11.0, 10.0])
+    route = Route([pos, [14.7, 8.0]])
+    known = _crowd(rng, n, 0.7)
+    got = man._keep_clear(ctx, 0.0, route, known, 0)
+    # every pair measured: a lower bound of -inf sends all of them to shapely
+    orig = man._origin_dist
+    man._origin_dist = lambda p, q: np.full(p.shape[:-1], -np.inf)
+    try:
+        ref = man._keep_clear(ctx, 0.0, route, known, 0)
+    finally:
+        man._origin_dist = orig
+    _same_decision(got, ref)
+
+
+def _evade_reference(ctx, t0, route, known):
+    """The chosen step aside of scoring every candidate (None when none is acceptable)."""
+    pos = route.points[0]
+    cand = man._evade_candidates(ctx, pos)
+    plain = _in_slack_ring(ctx, pos, known, t0)
+    nxt = route.points[1] if len(route.points) > 1 else pos
+    best = None
+    for e in cand:
+        if not man.segments_free(pos[None], e[None], ctx.static_packed, ctx.tol)[0]:
+            continue
+        back = man.segments_free(e[None], nxt[None], ctx.static_packed, ctx.tol)[0]
+        r = Route([pos, e, *route.points[1:]] if back else [pos, e, *route.points])
+        d = float(np.hypot(*(e - pos)))
+        t_arr = t0 + d / ctx.max_speed
+        far = t_arr + 10.0
+        th, _, kh = forbidden_map(ctx, r, known, t0, plain).first_hit(
+            np.array([[0.0, t0], [d, t_arr], [d, far]]))
+        if kh >= 0 and th <= t_arr + 2 * ctx.period:
+            continue
+        score = (min(th, far) - t_arr) - 0.01 * d
+        if best is None or score > best[0]:
+            best = (score, e)
+    return None if best is None else best[1]
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(0, 60), st.booleans())
+def test_evade_takes_the_best_candidate(seed, n, static):
+    rng = np.random.default_rng(seed)
+    ctx = _ctx([BOX] if static else ())
+    pos = rng.uniform([4.0, 1.5], [11.0, 10.0])
+    route = Route([pos, [14.7, 8.0]])
+    known = _crowd(rng, n, 0.7)
+    got = man._evade(ctx, 0.0, route, known, 0)
+    ref = _evade_reference(ctx, 0.0, route, known)
+    assert (got is None) == (ref is None)
+    if ref is not None:
+        assert np.array_equal(got.route.points[1], ref)
