@@ -7,6 +7,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+import gwac
 from gwac.api import simulate
 from gwac.cli import main
 from gwac.evaluation import audit
@@ -337,3 +338,21 @@ def test_summary_counts_the_enlarged_vertices_when_there_is_no_path():
     assert run.status == "blocked" and not run.plan.ok
     (line,) = [x for x in summary_lines(run) if x.startswith("Search space")]
     assert line.split()[-1] == str(sum(len(p) for p in scn.enlarged_obstacles())) == "16"
+
+
+def test_an_imported_map_above_the_matrix_limit_is_simulated_with_the_exact_planner():
+    # 6628 enlarged vertices, more than MAX_MATRIX_VERTICES: the exact method needs no A and B
+    # (until 0.3.0 the simulator built them anyway and refused the scene)
+    from gwac.maps import GridMap, scenario_from_grid
+    from gwac.planning.visibility import MAX_MATRIX_VERTICES
+
+    rng = np.random.default_rng(3)
+    cells = rng.random((100, 100)) < 0.2
+    cells[:3, :3] = False
+    cells[-3:, -3:] = False
+    scn = scenario_from_grid(GridMap(cells, 1.0, (0.0, 0.0)), margin=0.1, start=(1.5, 98.5),
+                             goal=(98.5, 1.5))
+    assert gwac.prepare(scn).n_vertices > MAX_MATRIX_VERTICES
+    run = gwac.simulate(scn, method="exact")
+    assert run.status == "reached" and run.audit.ok
+    assert run.plan.length == pytest.approx(gwac.plan(scn, "exact").length)

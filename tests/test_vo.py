@@ -128,9 +128,10 @@ CORNER = [(x0, speed) for x0 in (24, 26, 28, 30) for speed in (0.8, 1.2)]
 @functools.cache
 def corner_run(x0, speed):
     """A person walks along the top of the box towards the robot, over the corner it heads
-    for."""
+    for (start and goal a little above the box's middle, so that the way over the top is
+    strictly the shortest, whichever way the exact planner breaks a tie)."""
     scn = scene([mover([x0, 15.5], [-speed, 0.0])], statics=[BOX], world=(0, 0, 40, 20),
-                start=(5, 10), goal=(35, 10), margin=0.5)
+                start=(5, 10.2), goal=(35, 10.2), margin=0.5)
     return scn, simulate(scn, method="exact", strategy="vo")
 
 

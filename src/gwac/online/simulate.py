@@ -28,7 +28,7 @@ from ..evaluation.audit import audit
 from ..geometry.polygons import goal_tolerance
 from ..planning.planner import plan as plan_global
 from ..planning.result import PlanResult
-from ..planning.visibility import VisibilityGraph, build_visibility
+from ..planning.visibility import VisibilityGraph
 from ..scenario.models import GAConfig, Scenario
 from ..scenario.problem import Problem, prepare
 from .context import DynamicContext
@@ -89,7 +89,9 @@ def simulate(scenario: Scenario | Problem, *, method: str | None = None, seed: S
         A global plan already made for the scenario (then ``method``, ``seed`` and ``ga`` are
         unused).
     graph : VisibilityGraph, optional
-        The scenario's visibility graph when already built (saves rebuilding it).
+        The scenario's visibility graph when already built (the GA uses it; without one the
+        GA builds it and the exact method builds no matrices, so maps above
+        ``MAX_MATRIX_VERTICES`` can be simulated with ``method="exact"``).
     strategy : str or Strategy, optional
         Who decides on-line (:mod:`gwac.online.strategy`): ``"gwac"`` (the paper's W/A C,
         default), ``"vo"`` (the velocity-obstacle baseline), ``"gwac-steer"`` (W/A C with
@@ -113,7 +115,6 @@ def simulate(scenario: Scenario | Problem, *, method: str | None = None, seed: S
     problem = prepare(scenario)
     scn = problem.scenario
     seed = normalize_seed(seed, scn.planner.seed)
-    graph = build_visibility(problem) if graph is None else graph
     plan_result = plan
     if plan_result is None:
         plan_result = plan_global(problem, method, seed=seed, ga=ga, graph=graph)
