@@ -194,6 +194,15 @@ def _queries(planner, blocked, res, origin, rng, k):
     return [(centre(a), centre(b)) for a, b in pick]
 
 
+def _graph_cell(r: dict) -> str:
+    """The table's graph column: no, yes (up front), or when plan_many built it."""
+    if not r.get("graph"):
+        return "no"
+    after = r.get("graph_after")
+    return (f"after {after} lazy quer{'y' if after == 1 else 'ies'} ({_fmt(r['graph_s'], 's')})"
+            if after else "yes")
+
+
 def _summary(results, times):
     return {"queries": len(results), "ok": sum(r.ok for r in results),
             "median_s": statistics.median(times),
@@ -250,9 +259,11 @@ def run_one(map_path: Path, out_dir: Path, seed: int, scen: Path | None = None,
         results = planner.plan_many(qs)
         times = [r.compute_time_s for r in results]
         planners[name] = planner
+        late = planner.graph_time_s if planner.graph_after else 0.0  # built in plan_many
         runs[name] = {"graph": planner.uses_graph, "graph_s": planner.graph_time_s,
+                      "graph_after": planner.graph_after,
                       "edges": planner.n_graph_edges, "prepare_s": planner.prepare_time_s,
-                      "total_s": planner.prepare_time_s + sum(times),
+                      "total_s": planner.prepare_time_s + sum(times) + late,
                       **_summary(results, times), "lengths": [r.length for r in results]}
     name = next(iter(planners))
     planner = planners[name]
@@ -456,7 +467,7 @@ def main(argv=None) -> int:
     for r in rows:
         print(f"| {r['map']} | {r['cells']} | {r['obstacles']} | {r['vertices']} | "
               f"{r['kept']} | {_fmt(r['import_s'], 's')} | {_fmt(r['load_s'], 's')} | "
-              f"{'yes' if r.get('graph') else 'no'} | "
+              f"{_graph_cell(r)} | "
               f"{_fmt(r['prepare_s'], 's')} | {r['ok']}/{r['queries']} | "
               f"{_fmt(r['median_s'], 's')} | {_fmt(r['p95_s'], 's')} | "
               f"{_fmt(r['max_s'], 's')} | {_fmt(r.get('total_s'), 's')} | "

@@ -154,10 +154,48 @@ def test_graph_auto(monkeypatch):
     assert PlanStatus.OK in statuses
     monkeypatch.setattr(queries, "GRAPH_MAX_KEPT", auto.n_kept - 1)
     assert not QueryPlanner(scn, graph="auto", n_queries=10**6).uses_graph
+    assert QueryPlanner(scn, graph=True).uses_graph  # True: up to GRAPH_HARD_MAX
+    monkeypatch.setattr(queries, "GRAPH_HARD_MAX", auto.n_kept - 1)
     with pytest.raises(OptionError, match="more than"):
         QueryPlanner(scn, graph=True)
     with pytest.raises(OptionError, match="graph: expected True, False or 'auto'"):
         QueryPlanner(scn, graph="on")
+
+
+def test_auto_builds_the_graph_once_the_lazy_queries_have_cost_as_much(monkeypatch):
+    """Above GRAPH_MAX_KEPT, graph="auto" starts lazy and builds the graph during plan_many
+    when the lazy queries' time reaches the graph's estimated preparation time (ski rental);
+    the answers are the lazy A*'s either way."""
+    import gwac.planning.queries as queries
+
+    scn = random_static_scene(60, seed=7, shapes="mixed", enlarge="offset")
+    lazy = QueryPlanner(scn)
+    rng = np.random.default_rng(3)
+    pts = _points(rng, lazy.problem, 24)
+    qs = list(zip(pts[::2], pts[1::2], strict=True))
+    ref = lazy.plan_many(qs)
+    monkeypatch.setattr(queries, "GRAPH_MAX_KEPT", lazy.n_kept - 1)
+    est = QueryPlanner(scn, graph="auto").graph_estimate_s()
+    assert 0 < est < math.inf
+    for budget, after in ((0.0, 1), (math.inf, None)):
+        qp = QueryPlanner(scn, graph="auto", n_queries=len(qs))
+        assert not qp.uses_graph and qp.graph_after is None
+        monkeypatch.setattr(qp, "graph_estimate_s", lambda b=budget: b)
+        got = qp.plan_many(qs)
+        assert qp.graph_after == after and qp.uses_graph is (after is not None)
+        for r, e in zip(got, ref, strict=True):
+            assert r.status is e.status
+            if e.ok:
+                assert r.length == pytest.approx(e.length, rel=1e-9, abs=1e-12)
+    # never above GRAPH_HARD_MAX, nor for a planner that was told not to
+    monkeypatch.setattr(queries, "GRAPH_HARD_MAX", lazy.n_kept - 1)
+    qp = QueryPlanner(scn, graph="auto")
+    monkeypatch.setattr(qp, "graph_estimate_s", lambda: 0.0)
+    qp.plan_many(qs)
+    assert not qp.uses_graph
+    off = QueryPlanner(scn, graph=False)
+    off.plan_many(qs)
+    assert not off.uses_graph
 
 
 def test_graph_no_path_walled_in():
@@ -428,18 +466,22 @@ def test_cli_queries_graph(scene, tmp_path, capsys, monkeypatch):
     pts = pts[~((np.abs(pts[:, :2]) < 4).all(axis=1) | (np.abs(pts[:, 2:]) < 4).all(axis=1))]
     q.write_text("sx,sy,gx,gy\n" + "".join(",".join(map(str, p)) + "\n" for p in pts))
     lengths = {}
-    auto = len(pts) >= queries.GRAPH_MIN_QUERIES
-    for mode, used in (("off", False), ("on", True), ("auto", auto)):
+    # auto: fewer queries than GRAPH_MIN_QUERIES, so not up front; the graph of this small
+    # scene costs next to nothing, so it is built after the first lazy query
+    assert len(pts) < queries.GRAPH_MIN_QUERIES
+    for mode, used in (("off", False), ("on", True), ("auto", True)):
         out = tmp_path / f"r-{mode}.json"
         assert main(["plan", str(scene), "--queries", str(q), "--out", str(out),
                      "--graph", mode]) == 0
         line = capsys.readouterr().out
         assert ("with the segment graph" in line) is used
         assert ("without the segment graph" in line) is not used
+        assert ("built after 1 lazy query)" in line) is (mode == "auto")
         lengths[mode] = [r["length"] for r in json.loads(out.read_text())]
     assert lengths["on"] == pytest.approx(lengths["off"], rel=1e-9)
     assert lengths["auto"] == pytest.approx(lengths["off"], rel=1e-9)
     monkeypatch.setattr(queries, "GRAPH_MAX_KEPT", 1)
+    monkeypatch.setattr(queries, "GRAPH_HARD_MAX", 1)
     assert main(["plan", str(scene), "--queries", str(q), "--out",
                  str(tmp_path / "r.json"), "--graph", "on"]) == 2
     err = capsys.readouterr().err

@@ -299,7 +299,10 @@ def _plan_queries(args, scn) -> int:
     _echo(args, f"{args.file}: {len(queries)} queries, {planner.n_vertices} vertices "
                 f"({planner.n_kept} usable convex), prepared in {planner.prepare_time_s:.3f} s"
                 + (f" with the segment graph ({planner.n_graph_edges} edges, "
-                   f"{planner.graph_time_s:.3f} s); " if planner.uses_graph
+                   f"{planner.graph_time_s:.3f} s"
+                   + (f", built after {planner.graph_after} lazy "
+                      f"{'query' if planner.graph_after == 1 else 'queries'}"
+                      if planner.graph_after else "") + "); " if planner.uses_graph
                    else " without the segment graph; ")
                 + ", ".join(f"{v} {k}" for k, v in counts.items())
                 + f"; query time median {statistics.median(times):.4f} s, "
@@ -646,8 +649,9 @@ def build_parser() -> argparse.ArgumentParser:
                         ".scen) with the exact planner, prepared once; needs --out")
     p.add_argument("--graph", choices=("auto", "on", "off"), default="auto",
                    help="with --queries: also prepare the graph of free tangent segments "
-                        "between convex vertices (fast queries in mazes); auto (default): "
-                        "for 20 queries or more on at most 4000 usable convex vertices")
+                        "between convex vertices (fast queries in mazes); auto (default): up "
+                        "front for 20 queries or more on at most 4000 usable convex "
+                        "vertices, else once the lazy queries have cost as much as the graph")
     p.add_argument("--plot", metavar="FILE.png", help="draw the scene and the path")
     p.add_argument("--node-numbers", action="store_true", help="label nodes in --plot")
     p.add_argument("--convergence", metavar="FILE.png",

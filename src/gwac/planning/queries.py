@@ -16,7 +16,11 @@ usable convex vertices and at least :data:`GRAPH_MIN_QUERIES` queries, what
 vertices once and keeps the free tangent segments; a query then connects its start and goal
 to that graph (their free tangent segments) and runs A* on it: the same lengths (to
 rounding), in a few milliseconds where the lazy A* needs seconds (the long corridors of a
-maze, where the Euclidean heuristic does not guide it).
+maze, where the Euclidean heuristic does not guide it). When ``"auto"`` does not prepare it
+up front (more than :data:`GRAPH_MAX_KEPT` vertices, or few queries),
+:meth:`QueryPlanner.plan_many` builds it as soon as the lazy queries have taken as long as
+the graph is estimated to (:meth:`QueryPlanner.graph_estimate_s`), up to
+:data:`GRAPH_HARD_MAX` vertices.
 
 :func:`read_queries` reads a query file (a CSV ``sx,sy,gx,gy`` in world coordinates, or a
 MovingAI ``.scen`` in cell coordinates) and :func:`query_rows` turns queries and results into
@@ -52,7 +56,7 @@ from .exact import BLOCKER_CACHE, _astar, _ends_usable, _prepare_static, _search
 from .result import PlanResult, PlanStatus, result_from_nodes
 
 __all__ = ["QueryPlanner", "Query", "read_queries", "query_rows", "graph_pays", "CSV_COLUMNS",
-           "GRAPH_MAX_KEPT", "GRAPH_MIN_QUERIES", "LAZY_SETTLE"]
+           "GRAPH_MAX_KEPT", "GRAPH_MIN_QUERIES", "GRAPH_HARD_MAX", "LAZY_SETTLE"]
 
 
 #: The columns of a RESULTS.csv (``optimal_octile`` and ``ratio`` follow for a ``.scen``).
@@ -74,6 +78,16 @@ LAZY_SETTLE = 0
 
 #: ``QueryPlanner(..., graph="auto")`` prepares the graph for at least this many queries.
 GRAPH_MIN_QUERIES = 20
+
+
+#: The most usable convex vertices the segment graph is built for: by ``graph=True``, or by
+#: ``"auto"`` during :meth:`QueryPlanner.plan_many` once the lazy queries have cost as much
+#: as the graph is estimated to (above :data:`GRAPH_MAX_KEPT` it is never built up front).
+GRAPH_HARD_MAX = 20000
+
+#: Vertices of the sample whose graph is timed to estimate the whole graph's preparation
+#: (pairs scale as the square of the vertices).
+GRAPH_SAMPLE = 400
 
 
 def _segment_graph(st):
@@ -139,14 +153,16 @@ class QueryPlanner:
         The scene (its robot's start and goal are not used; a scenario is prepared first).
     graph : {False, True, "auto"}, optional
         True: also prepare the graph of free tangent segments between the usable convex
-        vertices (every pair tested once, up to :data:`GRAPH_MAX_KEPT` of them: more is
+        vertices (every pair tested once, up to :data:`GRAPH_HARD_MAX` of them: more is
         an :class:`~gwac.errors.OptionError`). A query then runs the exact planner's lazy
         A* for at most :data:`LAZY_SETTLE` settled nodes and, when that has not reached
         the goal, A* on the graph plus the free tangent segments of its start and goal
         (mazes: long corridors, where the Euclidean heuristic of the lazy A* does not
         help). Answers found on the graph have the same length (to rounding) as the
         exact planner's; where two paths are equally short they may take the other one.
-        ``"auto"``: the graph when :func:`graph_pays` (``n_kept``, ``n_queries``).
+        ``"auto"``: the graph up front when :func:`graph_pays` (``n_kept``,
+        ``n_queries``); else :meth:`plan_many` builds it once its lazy queries have taken
+        as long as :meth:`graph_estimate_s` (up to :data:`GRAPH_HARD_MAX` vertices).
         Default False: every query is the exact planner's lazy A*.
     n_queries : int, optional
         How many queries will be asked (for ``graph="auto"``; None: unknown, as many).
@@ -184,24 +200,60 @@ class QueryPlanner:
         self._static = _prepare_static(p.polygons, p.world, packed=p.packed)
         self._vertices = p.packed.V
         kept = len(self._static.vidx)
+        late = graph == "auto" and kept <= GRAPH_HARD_MAX
         if graph == "auto":
             graph = graph_pays(kept, n_queries)
-        if graph and kept > GRAPH_MAX_KEPT:
-            raise OptionError(f"{kept} usable convex vertices, more than {GRAPH_MAX_KEPT} for "
+        if graph and kept > GRAPH_HARD_MAX:
+            raise OptionError(f"{kept} usable convex vertices, more than {GRAPH_HARD_MAX} for "
                               f"the segment graph (it tests all their pairs)")
         # load the compiled search once, here, so that no query's time includes it
         corner = np.asarray(p.world[:2], dtype=float)
         _search(self._static, corner, corner, np.ones(2, dtype=bool))
         self._graph = None
         self.graph_time_s = 0.0
+        #: lazy queries answered before the graph was built (0: built up front; None: not)
+        self.graph_after: int | None = None
+        self._late = late and not graph
         if graph:
-            t1 = time.perf_counter()
-            I, J, W = _segment_graph(self._static)
-            self._graph = (I, J, W)
-            self._csr = _csr(kept, I, J, W)
-            self.graph_time_s = time.perf_counter() - t1
-            self._on_graph(corner, corner)  # load the graph kernels (outside query times)
+            self._build_graph()
+            self.graph_after = 0
         self.prepare_time_s = time.perf_counter() - t0
+
+    def _build_graph(self) -> None:
+        t1 = time.perf_counter()
+        I, J, W = _segment_graph(self._static)
+        self._graph = (I, J, W)
+        self._csr = _csr(self.n_kept, I, J, W)
+        self.graph_time_s = time.perf_counter() - t1
+        corner = np.asarray(self.problem.world[:2], dtype=float)
+        self._on_graph(corner, corner)  # load the graph kernels (outside query times)
+
+    def graph_estimate_s(self) -> float:
+        """Estimated preparation time of the segment graph, s: the graph of an evenly spread
+        sample of :data:`GRAPH_SAMPLE` usable convex vertices is built and timed, and the
+        time scaled by the number of pairs.
+
+        Returns
+        -------
+        float
+        """
+        st = self._static
+        k = self.n_kept
+        if k < 2:
+            return 0.0
+        m = min(k, GRAPH_SAMPLE)
+        sel = np.unique(np.linspace(0, k - 1, m).astype(np.int64))
+        from ._graph_kernels import _segment_graph as kernel
+
+        p = st.packed
+        args = (np.ascontiguousarray(st.VX[sel]), np.ascontiguousarray(st.VY[sel]),
+                np.ascontiguousarray(st.VNB[sel]), p.V, p.off, p.bbox, float(st.tol),
+                *st.grid_args, st.use_grid, BLOCKER_CACHE)
+        kernel(*args)  # compiled before it is timed
+        t0 = time.perf_counter()
+        kernel(*args)
+        dt = time.perf_counter() - t0
+        return dt * (k * (k - 1)) / max(len(sel) * (len(sel) - 1), 1)
 
     @property
     def n_vertices(self) -> int:
@@ -288,10 +340,22 @@ class QueryPlanner:
         -------
         list of PlanResult
         """
+        queries = list(queries)
         out = []
-        for q in queries:
+        # graph="auto" without the graph up front (a big scene, or few queries): build it once
+        # the lazy queries have cost as much as it is estimated to (so the whole never costs
+        # more than about twice what the better choice in hindsight would have)
+        budget = self.graph_estimate_s() if self._late and len(queries) > 1 else math.inf
+        spent = 0.0
+        for i, q in enumerate(queries):
             start, goal = (q.start, q.goal) if isinstance(q, Query) else q
-            out.append(self.plan(start, goal))
+            r = self.plan(start, goal)
+            out.append(r)
+            if self._graph is None and self._late:
+                spent += r.compute_time_s
+                if spent >= budget and i + 1 < len(queries):
+                    self._build_graph()
+                    self.graph_after = i + 1
             if progress is not None:
                 progress(len(out))
         return out
