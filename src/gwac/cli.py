@@ -606,6 +606,24 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
 
 
+def cmd_bench_run(args) -> int:
+    from .bench.experiment import load_experiment
+    from .bench.runner import run_experiment
+
+    if args.workers is not None and args.workers < 1:
+        raise _Fail(f"--workers: must be >= 1 (got {args.workers})")
+    if args.workers is not None and args.scheduler is not None:
+        raise _Fail("--workers and --scheduler: give one of them (the scheduler's cluster "
+                    "has its own workers)")
+    exp = load_experiment(args.experiment)
+    summary = run_experiment(exp, args.out, workers=args.workers, scheduler=args.scheduler,
+                             resume=args.resume, log=None if args.quiet else sys.stderr)
+    _echo(args, f"wrote {args.out}: {len(summary.done) + len(summary.failed)} runs "
+                f"({len(summary.failed)} failed), {len(summary.resumed)} already there, "
+                f"{len(summary.skipped)} skipped")
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``gwac`` (exposed for documentation and tests)."""
     parser = _Parser(
@@ -742,6 +760,28 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--timeout", type=float, metavar="S",
                    help="planner.dynamic.timeout_s of the run, s (default 600)")
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
+
+    p = add("bench", None, "benchmarks: planners and on-line strategies side by side")
+    p.set_defaults(func=lambda _args, _p=p: _p.print_help())
+    bench = p.add_subparsers(dest="bench_command", metavar="COMMAND")
+    p = bench.add_parser("run", help="run an experiment (scenes x planners x seeds) on Dask "
+                                     "into a results database in OMPL's layout",
+                         description="run an experiment (scenes x planners x seeds) on Dask "
+                                     "into a results database in OMPL's layout")
+    p.set_defaults(func=cmd_bench_run)
+    p.add_argument("experiment", metavar="EXPERIMENT.yaml", help="the experiment file")
+    p.add_argument("--out", required=True, metavar="RESULTS.db",
+                   help="the results database (SQLite, OMPL's benchmark layout)")
+    p.add_argument("--workers", type=int, metavar="N",
+                   help="worker processes of the local Dask cluster (default: the CPU count)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="an existing Dask scheduler (tcp://host:8786) instead of a local "
+                        "cluster")
+    p.add_argument("--resume", action="store_true",
+                   help="skip the runs already in --out (without it a non-empty --out is "
+                        "refused)")
+    p.add_argument("--quiet", action="store_true",
+                   help="print nothing but errors (no per-run lines on stderr, no summary)")
 
     p = add("demo", cmd_demo,
             "plan and simulate the built-in Environment 1; write figures, animation, run.json")

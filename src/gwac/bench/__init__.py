@@ -3,9 +3,15 @@
 * :mod:`gwac.bench.experiment` -- the experiment file (pydantic), :func:`load_experiment`,
   the concrete runs (:meth:`Experiment.expand`) and the JSON Schema;
 * :mod:`gwac.bench.ompldb` -- the results database in OMPL's benchmark layout
-  (:class:`BenchmarkDB`), which Planner Arena reads.
+  (:class:`BenchmarkDB`), which Planner Arena reads;
+* :mod:`gwac.bench.adapters` -- the planners (``gwac-exact``, ``gwac-ga``) and on-line
+  strategies (``gwac``, ``vo``, ``gwac-steer``) as rows of metrics; peers without an adapter
+  are skipped with one line;
+* :mod:`gwac.bench.runner` -- ``gwac bench run``: every run in a child process killed at its
+  time limit, on Dask distributed (the ``bench`` extra; imported when used).
 
-Running the runs (adapters, Dask) and the report are not written yet: see docs/bench.md.
+The report (``gwac bench report``) and the peers' adapters are not written yet: see
+docs/bench.md.
 """
 
 from __future__ import annotations

@@ -1,0 +1,293 @@
+"""The runner of ``gwac bench run``: the runs of an experiment as Dask tasks, their rows in
+the results database as they come back.
+
+:func:`execute_run` runs one run where it is called (on a Dask worker): it builds the scene
+and calls the run's adapter (:mod:`gwac.bench.adapters`) in a forked child process, which
+is killed at the run's limit. A run that raises gives a row with status ``error`` and the
+error text, one that exceeds its limit ``time_limit``, one whose process dies ``crashed``;
+the experiment goes on. :func:`run_experiment` sends the runs to a Dask ``LocalCluster``
+(or an existing scheduler) and writes the rows with :class:`gwac.bench.ompldb.BenchmarkDB`,
+one commit per row, so that ``resume`` finds what a stopped experiment had done.
+
+Dask is an extra (``pip install gwac[bench]``); without it :func:`run_experiment` raises
+:class:`BenchSetupError` with the line to print.
+
+Examples
+--------
+>>> from gwac.bench import experiment_from_dict
+>>> exp = experiment_from_dict({"experiment": "x", "scenes": [{"generate": "env1",
+...     "seeds": [0]}], "runs": [{"planner": "gwac-exact"}]})
+>>> row = execute_run(exp.expand()[0])
+>>> row["status"], row["solved"]
+('ok', True)
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import pickle
+import select
+import signal
+import sys
+import time
+import warnings
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ..errors import GwacError, OptionError
+from .adapters import adapter_for, skip_reason
+from .ompldb import BenchmarkDB
+
+__all__ = ["BenchSetupError", "BenchSummary", "execute_run", "run_experiment",
+           "INSTALL_HINT"]
+
+#: The line printed when Dask is not installed.
+INSTALL_HINT = "gwac bench run needs Dask distributed: pip install gwac[bench]"
+
+class BenchSetupError(GwacError):
+    """``gwac bench run`` cannot start (Dask missing, no cluster): one line to print."""
+
+
+def _failed(status: str, error: str, elapsed: float) -> dict[str, Any]:
+    return {"status": status, "solved": False, "time": float(elapsed), "error": error}
+
+
+def _child(fd: int, run) -> None:  # pragma: no cover - runs in the forked child
+    try:
+        try:
+            scn = run.scene.build()
+            adapter = adapter_for(run.config)
+            message: tuple = ("ok", adapter(scn, run.config, run.seed, run.time_limit_s))
+        except BaseException as exc:  # noqa: BLE001 - every failure is a row
+            text = f"{type(exc).__name__}: {exc}".strip()
+            message = ("error", text.splitlines()[0])
+        data = pickle.dumps(message)
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+    finally:
+        os._exit(0)
+
+
+def _read_until(fd: int, deadline: float) -> bytes | None:
+    """All of ``fd`` up to its end, or None if the end does not come by ``deadline``."""
+    chunks: list[bytes] = []
+    while True:
+        left = deadline - time.perf_counter()
+        if left <= 0.0:
+            return None
+        ready, _, _ = select.select([fd], [], [], left)
+        if not ready:
+            return None
+        chunk = os.read(fd, 1 << 16)
+        if not chunk:
+            return b"".join(chunks)
+        chunks.append(chunk)
+
+
+_WARM: list[bool] = []
+
+
+def _warm() -> None:
+    """Load the compiled kernels once in this process, so that forked children share them."""
+    if _WARM:
+        return
+    _WARM.append(True)
+    try:
+        from ..online.simulate import simulate
+        from ..scenario.io import load_scenario
+
+        simulate(load_scenario("fig5"), method="exact")
+    except Exception:  # noqa: BLE001, S110 - only a speed-up; the runs report any failure
+        pass
+
+
+def execute_run(run) -> dict[str, Any]:
+    """Run one run in a forked child process killed at its limit; its metrics, or a row
+    saying how it failed.
+
+    Parameters
+    ----------
+    run : gwac.bench.experiment.Run
+        The run (its scene is built in the child).
+
+    Returns
+    -------
+    dict
+        The adapter's metrics (:mod:`gwac.bench.adapters`); for a run that raised
+        ``status`` ``error`` and ``error`` the exception's first line, for one past its limit
+        ``time_limit``, for one whose process died ``crashed``; ``solved`` False then and
+        ``time`` the wall time until it was stopped. Every row also has ``wall_time``.
+    """
+    reason = skip_reason(run.config)
+    if reason is not None:
+        return _failed("skipped", reason, 0.0)
+    _warm()
+    rfd, wfd = os.pipe()
+    start = time.perf_counter()
+    with warnings.catch_warnings():  # forking a multi-threaded worker: the child only computes
+        warnings.simplefilter("ignore", DeprecationWarning)
+        pid = os.fork()
+    if pid == 0:  # pragma: no cover - the child
+        os.close(rfd)
+        _child(wfd, run)
+    os.close(wfd)
+    try:
+        data = _read_until(rfd, start + run.time_limit_s)
+    finally:
+        os.close(rfd)
+    elapsed = time.perf_counter() - start
+    if data is None:
+        os.kill(pid, signal.SIGKILL)
+        os.waitpid(pid, 0)
+        row = _failed("time_limit", f"stopped at the limit of {run.time_limit_s:g} s",
+                      elapsed)
+    else:
+        _, code = os.waitpid(pid, 0)
+        try:
+            kind, value = pickle.loads(data)
+        except Exception:  # noqa: BLE001 - the child died before it wrote its row
+            status = os.waitstatus_to_exitcode(code)
+            row = _failed("crashed", f"the run's process died (exit status {status})",
+                          elapsed)
+        else:
+            row = value if kind == "ok" else _failed("error", value, elapsed)
+    row["wall_time"] = float(elapsed)
+    return row
+
+
+@dataclass
+class BenchSummary:
+    """What :func:`run_experiment` did: run ids by outcome."""
+
+    done: list[str] = field(default_factory=list)
+    resumed: list[str] = field(default_factory=list)
+    skipped: list[str] = field(default_factory=list)
+    failed: list[str] = field(default_factory=list)
+
+
+def _import_distributed():
+    try:
+        import distributed
+    except ImportError as exc:
+        raise BenchSetupError(INSTALL_HINT) from exc
+    return distributed
+
+
+def _client(distributed, workers: int | None, scheduler: str | None):
+    if scheduler is not None:
+        try:
+            return distributed.Client(scheduler, timeout="20s"), None
+        except (OSError, TimeoutError) as exc:
+            raise BenchSetupError(f"--scheduler {scheduler}: cannot connect ({exc})") from exc
+    n = workers if workers is not None else (os.cpu_count() or 1)
+    import logging
+
+    cluster = distributed.LocalCluster(
+        n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+        env={"NUMBA_NUM_THREADS": "1"}, silence_logs=logging.CRITICAL)
+    return distributed.Client(cluster), cluster
+
+
+def _say(stream, line: str) -> None:
+    if stream is not None:
+        print(line, file=stream, flush=True)
+
+
+def run_experiment(experiment, out: str | Path, *, workers: int | None = None,
+                   scheduler: str | None = None, resume: bool = False,
+                   log: Any = sys.stderr,
+                   on_row: Callable[[Any, dict[str, Any]], None] | None = None) -> BenchSummary:
+    """Run an experiment's runs on Dask and write their rows to ``out``.
+
+    Parameters
+    ----------
+    experiment : gwac.bench.experiment.Experiment
+        The loaded experiment (:func:`gwac.bench.load_experiment`).
+    out : str or Path
+        The results database (created, or added to with ``resume``).
+    workers : int, optional
+        Worker processes of the local cluster (one thread each; default the CPU count).
+    scheduler : str, optional
+        The address of an existing Dask scheduler to use instead of a local cluster (its
+        workers need gwac installed).
+    resume : bool, optional
+        Skip the runs whose ids are in ``out`` already; without it a database holding runs
+        is refused.
+    log : file, optional
+        Where the one-line messages go (a skipped configuration, a finished run); None for
+        none.
+    on_row : callable, optional
+        Called as ``on_row(run, row)`` after each row is committed.
+
+    Returns
+    -------
+    BenchSummary
+
+    Raises
+    ------
+    BenchSetupError
+        Dask not installed, or the scheduler not reachable.
+    OptionError
+        ``out`` holds runs and ``resume`` is not given, or it is not a results database.
+    """
+    if workers is not None and workers < 1:
+        raise OptionError(f"--workers: must be >= 1 (got {workers})")
+    distributed = _import_distributed()
+    summary = BenchSummary()
+    with BenchmarkDB(out) as db:
+        have = db.run_keys()
+        if have and not resume:
+            raise OptionError(f"{out}: already holds {len(have)} runs; give --resume to add "
+                              f"the missing ones, or another --out")
+        todo = []
+        for run in experiment.expand():
+            if run.id in have:
+                summary.resumed.append(run.id)
+            elif skip_reason(run.config) is not None:
+                summary.skipped.append(run.id)
+            else:
+                todo.append(run)
+        for cfg in experiment.configs:
+            reason = skip_reason(cfg)
+            if reason is not None:
+                _say(log, reason)
+        if todo:
+            _dispatch(distributed, experiment, db, todo, workers, scheduler, log, on_row,
+                      summary)
+        db.finish()
+    return summary
+
+
+def _dispatch(distributed, experiment, db, todo, workers, scheduler, log, on_row,
+              summary) -> None:
+    client, cluster = _client(distributed, workers, scheduler)
+    try:
+        futures = {client.submit(execute_run, run, pure=False,
+                                 key=f"gwac-bench-{run.index}-{os.getpid()}-{time.time_ns()}"):
+                   run for run in todo}
+        done = 0
+        for fut in distributed.as_completed(list(futures)):
+            run = futures.pop(fut)
+            try:
+                row = fut.result()
+            except Exception as exc:  # noqa: BLE001 - a worker died or the task failed
+                text = f"{type(exc).__name__}: {exc}".strip().splitlines()[0]
+                row = _failed("crashed", text, math.nan)
+            fut.release()
+            db.record(run, row, experiment=experiment.name)
+            db.commit()
+            done += 1
+            (summary.failed if row.get("status") in ("error", "crashed", "time_limit")
+             else summary.done).append(run.id)
+            t = row.get("time")
+            _say(log, f"[{done}/{len(todo)}] {run.id}: {row.get('status')}"
+                      + (f" ({t:.3g} s)" if isinstance(t, float) and math.isfinite(t) else ""))
+            if on_row is not None:
+                on_row(run, row)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
