@@ -41,7 +41,7 @@ from pydantic import (
 )
 
 from ..errors import ScenarioError
-from ..scenario._messages import _short, _what
+from ..scenario._messages import _first_error, _short, _what
 from ..scenario.io import parse_text, read_text
 from ..scenario.models import DynamicConfig, GAConfig, Scenario
 
@@ -459,13 +459,6 @@ def _describe(err: dict[str, Any]) -> tuple[str, str]:
     if kind == "value_error":
         return where, str(exc) if exc is not None else err.get("msg", "invalid value")
     return where, f"{err.get('msg', 'invalid value')} (got {_short(value)})"
-
-
-def _first_error(errors: list[dict[str, Any]]) -> dict[str, Any]:
-    for err in errors:
-        if err.get("type") == "extra_forbidden":
-            return err
-    return errors[0]
 
 
 def experiment_from_dict(data: Any, base_dir: str | Path = ".", source: str | None = None,
