@@ -539,3 +539,23 @@ def test_plot_into_a_directory_is_one_line(tmp_path, capsys):
     assert main(["plan", "fig5", "--method", "exact", "--plot", str(target), "--quiet"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "is a directory" in err[0]
+
+
+def test_a_reader_that_closes_the_pipe_gets_no_traceback(tmp_path):
+    # `gwac graph SCENE | head -c 1`: the graph JSON (matrices A and B of ~250 vertices, MBs)
+    # is far larger than a pipe's buffer, so the writer is still writing when the reader
+    # goes away; no traceback, exit 141
+    import subprocess
+    import sys
+
+    scene = tmp_path / "s.yaml"
+    assert main(["generate", "--like", "env1", "--obstacles", "60", "--seed", "0", "--out",
+                 str(scene), "--quiet"]) == 0
+    code = "import sys; from gwac.cli import main; sys.exit(main(sys.argv[1:]))"
+    p = subprocess.Popen([sys.executable, "-c", code, "graph", str(scene)],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    assert p.stdout.read(1)  # it has started writing
+    p.stdout.close()  # the reader goes away before the writer is done
+    err = p.stderr.read().decode()
+    assert p.wait(timeout=300) == 141
+    assert "Traceback" not in err and "BrokenPipeError" not in err

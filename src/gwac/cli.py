@@ -24,6 +24,8 @@ from .errors import GwacError, OptionError, ScenarioError
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
 EXIT_NO_RESULT = 3
+#: the output pipe was closed by its reader (128 + SIGPIPE, as a shell reports it)
+EXIT_BROKEN_PIPE = 141
 
 
 class _Fail(Exception):
@@ -815,6 +817,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:  # pragma: no cover - interactive
         print("gwac: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader went away (`gwac schema | head`): stop quietly
+        import os
+
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # so that the final flush cannot fail too
+        return EXIT_BROKEN_PIPE
 
 
 if __name__ == "__main__":  # pragma: no cover
