@@ -41,9 +41,9 @@ from pydantic import (
 )
 
 from ..errors import ScenarioError
-from ..scenario._messages import _first_error, _short, _what
+from ..scenario._messages import _first_error, _format_loc, _short, _what
 from ..scenario.io import parse_text, read_text
-from ..scenario.models import DynamicConfig, GAConfig, Scenario
+from ..scenario.models import DynamicConfig, GAConfig, Scenario, _Located
 
 __all__ = [
     "PLANNERS", "STRATEGIES", "SCENE_KINDS", "OMPL_PLANNERS", "GenerateScenes", "FileScenes",
@@ -83,14 +83,6 @@ def _no_repeats(seeds: list[int] | None) -> list[int] | None:
                 raise _Located(f"seed {s} is listed twice", (k,))
             seen.add(s)
     return seeds
-
-
-class _Located(ValueError):
-    """A validator error that knows a sub-location inside its field."""
-
-    def __init__(self, problem: str, loc: tuple[Any, ...]):
-        super().__init__(problem)
-        self.loc = loc
 
 
 class GenerateScenes(BaseModel):
@@ -349,13 +341,6 @@ class Experiment:
                     rid = f"{scene.id}/{cfg.name}" + ("" if seed is None else f"/{seed}")
                     out.append(Run(rid, len(out), scene, cfg, seed, cfg.time_limit_s))
         return out
-
-
-def _format_loc(loc: tuple[Any, ...]) -> str:
-    out = ""
-    for part in loc:
-        out += f"[{part}]" if isinstance(part, int) else ("." if out else "") + str(part)
-    return out
 
 
 def _strip_tags(loc: tuple[Any, ...]) -> tuple[Any, ...]:

@@ -49,11 +49,7 @@ from .kinds import DecisionKind, EventKind
 from .maneuver import _evade, _keep_clear, _maneuver, _replan_around
 from .route import Route, Sensed
 
-__all__ = ["decide", "NO_WAY_YET"]
-
-#: the end of the ``reason`` of a wait before an obstacle standing on the path with no way
-#: round it yet (the robot stands while that is safe and tries again after ``trap_wait``)
-NO_WAY_YET = "no way around it yet"
+__all__ = ["decide"]
 
 
 def decide(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
@@ -203,12 +199,13 @@ def decide(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
                 return _with_conflict(d, conflict, meets)
             stand = np.array([[0.0, t0], [0.0, t0 + ctx.trap_wait]])
             if fm.first_hit(stand)[2] < 0:
-                reason = f"{trapped_reason} and {NO_WAY_YET}"
+                reason = trapped_reason + " and no way around it yet"
                 ev = {"kind": EventKind.WAIT, "obstacle": j, "duration": float(ctx.trap_wait),
                       "at": _pt(pos)}
                 return Decision(DecisionKind.WAIT, route, stand, obstacle=j, speed=vc,
                                 until=t0 + ctx.trap_wait, events=[conflict, ev], meets=meets,
-                                standing=True, wait_at=pos, reason=reason)
+                                standing=True, wait_at=pos, reason=reason,
+                                around_standing=True)
         # Against an obstacle that stays on the path, keep standing (and try the detour again
         # at the next decision) while that is safe; step aside only when it is not.
         look = max(3.0, 10 * ctx.period)

@@ -40,6 +40,9 @@ class Decision:
         Why, when ``blocked``.
     standing : bool
         True when the schedule starts with a wait at the current place.
+    around_standing : bool
+        True for the answer to an obstacle standing on the path with no local detour: a new
+        global path round the standing obstacles, or standing until there is one.
     """
 
     kind: DecisionKind
@@ -53,6 +56,7 @@ class Decision:
     reason: str = ""
     standing: bool = False
     wait_at: np.ndarray | None = None
+    around_standing: bool = False
 
     def signature(self) -> tuple:
         """What identifies the decision for the event log (a repeat is not logged again)."""

@@ -252,13 +252,16 @@ def _local_dijkstra(ctx, pos, route: Route, shapes, radius, xmin, ymin, xmax, ym
     return path, rv[bi]
 
 
+#: 16 unit directions, counter-clockwise from +x (step-aside places, evasive moves)
+_DIRS16 = np.column_stack([np.cos(np.linspace(0.0, 2 * np.pi, 16, endpoint=False)),
+                           np.sin(np.linspace(0.0, 2 * np.pi, 16, endpoint=False))])
+
+
 def _evade_candidates(ctx: DynamicContext, pos: np.ndarray) -> np.ndarray:
     """Places to step aside to: 16 directions at 1, 2.5 and 5 times ``max(margin, 1)``, those
     in the (closed) world."""
-    ang = np.linspace(0.0, 2 * np.pi, 16, endpoint=False)
-    dirs = np.column_stack([np.cos(ang), np.sin(ang)])
     unit = max(ctx.margin, 1.0)
-    cand = np.concatenate([pos + dirs * d for d in (1.0 * unit, 2.5 * unit, 5.0 * unit)])
+    cand = np.concatenate([pos + _DIRS16 * d for d in (1.0 * unit, 2.5 * unit, 5.0 * unit)])
     return cand[in_world(cand, ctx.world, ctx.tol)]
 
 
@@ -331,11 +334,9 @@ def _keep_clear(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed
 
     pos = route.points[0]
     H = max(EVADE_HORIZON, 10.0 * ctx.period)
-    ang = np.linspace(0.0, 2 * np.pi, 16, endpoint=False)
-    dirs = np.column_stack([np.cos(ang), np.sin(ang)])
     speeds = ctx.max_speed * np.array([0.25, 0.5, 1.0])
     move = max(ctx.period, 1.0)  # seconds of motion of a candidate, then it stands
-    vel = np.vstack([np.zeros((1, 2)), np.concatenate([dirs * v for v in speeds])])
+    vel = np.vstack([np.zeros((1, 2)), np.concatenate([_DIRS16 * v for v in speeds])])
     ends = pos + vel * move
     ok = in_world(ends, ctx.world, ctx.tol)
     if ctx.static_packed.count:
@@ -346,8 +347,9 @@ def _keep_clear(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed
     vel, ends = vel[ok], ends[ok]
     clear = np.full(len(vel), np.inf)
     reach = H * (ctx.max_speed + max((b.speed for b in known), default=0.0)) + ctx.margin
-    near = [b for b in known
-            if math.dist(b.position(t0), pos) <= reach + float(np.max(np.hypot(*b.shape.T)))]
+    radius = [float(np.max(np.hypot(*b.shape.T))) for b in known]
+    near_i = [i for i, b in enumerate(known) if math.dist(b.position(t0), pos) <= reach + radius[i]]
+    near = [known[i] for i in near_i]
     if near:
         # relative to each obstacle's reference point the robot moves on two straight pieces
         # (moving, then standing): all (obstacle, candidate) pieces in two shapely calls
@@ -363,7 +365,7 @@ def _keep_clear(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed
         # stay farther than margin from the obstacle's reference disc (a lower bound of the
         # distance to its shape) needs no exact distance, except for the chosen candidate,
         # whose clearance is reported (all its pairs are measured below).
-        rad = np.array([float(np.max(np.hypot(*b.shape.T))) for b in near])
+        rad = np.array([radius[i] for i in near_i])
         lb = np.minimum(_origin_dist(a, m), _origin_dist(m, e)) - rad[:, None]
         d = np.full((len(near), len(vel)), np.inf)
         _exact_dist(d, lb < ctx.margin + 1e-6 * (1.0 + ctx.margin), seg1, seg2, polys)
@@ -457,4 +459,4 @@ def _replan_around(ctx: DynamicContext, t0: float, route: Route, known: list[Sen
     events = [ev] + [e for e in sub.events if e["kind"] != EventKind.COLLISION_PREDICTED]
     return Decision(DecisionKind.MANEUVER, sub.route, sub.knots, obstacle=sub.obstacle,
                     speed=sub.speed, until=sub.until, events=events, meets=sub.meets,
-                    standing=sub.standing, wait_at=sub.wait_at)
+                    standing=sub.standing, wait_at=sub.wait_at, around_standing=True)

@@ -151,7 +151,6 @@ class _Sim:
                         else max(600.0, 20.0 * L / scn.robot.speed))
         self.ctx.horizon = self.timeout + 10.0
         self.strategy = make_strategy(strategy, self.ctx)
-        self.appear = np.asarray([tr.appear for tr in self.world.tracks], dtype=float)
         self.events: list[dict] = []
         self.traj: list[list[float]] = [[0.0, *map(float, scn.robot.start)]]
         self.order: list[int] = []
@@ -176,7 +175,7 @@ class _Sim:
         one: the robot senses at that instant. Newcomers farther away wait for the next
         periodic sensing, as before.
         """
-        app = self.appear
+        app = self.world._appear
         sel = np.flatnonzero((app > t + 1e-12) & (app < te - 1e-12))
         if not len(sel):
             return None

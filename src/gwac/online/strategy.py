@@ -27,9 +27,9 @@ from typing import Protocol, runtime_checkable
 
 from ..errors import OptionError
 from .context import DynamicContext
-from .decide import NO_WAY_YET, decide
+from .decide import decide
 from .decision import Decision
-from .kinds import DecisionKind, EventKind
+from .kinds import DecisionKind
 from .route import Route, Sensed
 
 __all__ = ["Strategy", "GwacStrategy", "SteerStrategy", "STRATEGIES", "make_strategy"]
@@ -149,15 +149,10 @@ class SteerStrategy:
             standing obstacle (or waits at most ``max_wait``); else the ``vo`` one.
         """
         d = decide(self.ctx, t, route, known)
-        if d.kind in (DecisionKind.CRUISE, DecisionKind.ACCELERATE):
+        if d.kind in (DecisionKind.CRUISE, DecisionKind.ACCELERATE) or d.around_standing:
             return d
-        if any(e.get("kind") == EventKind.REPLAN for e in d.events):
+        if d.kind is DecisionKind.WAIT and not d.reason and d.until - t <= self.max_wait:
             return d
-        if d.kind is DecisionKind.WAIT:
-            if d.reason.endswith(NO_WAY_YET):  # no way round a standing obstacle yet
-                return d
-            if not d.reason and d.until - t <= self.max_wait:
-                return d
         return self.vo.decide(t, route, known)
 
 

@@ -277,7 +277,9 @@ def plan_exact_scenario(scenario: Scenario | Problem) -> PlanResult:
     problem = prepare(scenario)
     polygons = problem.polygons
     t0 = time.perf_counter()
-    length, nodes = exact_plan(polygons, problem.start, problem.goal, problem.world)
+    # the problem's packed arrays (and grid), not a second packing of its polygons
+    st = _prepare_static(polygons, problem.world, packed=problem.packed)
+    length, nodes = _search(st, problem.start, problem.goal)[0]
     dt = time.perf_counter() - t0
     coords = np.concatenate([*polygons, np.asarray([problem.start, problem.goal], float)])
     status = PlanStatus.OK if nodes else PlanStatus.NO_PATH
