@@ -619,7 +619,8 @@ def cmd_bench_run(args) -> int:
                     "has its own workers)")
     exp = load_experiment(args.experiment)
     summary = run_experiment(exp, args.out, workers=args.workers, scheduler=args.scheduler,
-                             resume=args.resume, log=None if args.quiet else sys.stderr)
+                             resume=args.resume, log=None if args.quiet else sys.stderr,
+                             progress=_progress_factory(args))
     _echo(args, f"wrote {args.out}: {len(summary.done) + len(summary.failed)} runs "
                 f"({len(summary.failed)} failed), {len(summary.resumed)} already there, "
                 f"{len(summary.skipped)} skipped")

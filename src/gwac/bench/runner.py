@@ -41,8 +41,8 @@ from ..errors import GwacError, OptionError
 from .adapters import adapter_for, skip_reason
 from .ompldb import BenchmarkDB
 
-__all__ = ["BenchSetupError", "BenchSummary", "execute_run", "run_experiment",
-           "INSTALL_HINT"]
+__all__ = ["BenchSetupError", "BenchSummary", "IN_FLIGHT_PER_WORKER", "execute_run",
+           "run_experiment", "INSTALL_HINT"]
 
 #: The line printed when Dask is not installed.
 INSTALL_HINT = "gwac bench run needs Dask distributed: pip install gwac[bench]"
@@ -58,9 +58,12 @@ def _failed(status: str, error: str, elapsed: float) -> dict[str, Any]:
 def _child(fd: int, run) -> None:  # pragma: no cover - runs in the forked child
     try:
         try:
+            before = _resident()
             scn = run.scene.build()
             adapter = adapter_for(run.config)
-            message: tuple = ("ok", adapter(scn, run.config, run.seed, run.time_limit_s))
+            row = adapter(scn, run.config, run.seed, run.time_limit_s)
+            row.setdefault("memory", _memory_mb(before))
+            message: tuple = ("ok", row)
         except BaseException as exc:  # noqa: BLE001 - every failure is a row
             text = f"{type(exc).__name__}: {exc}".strip()
             message = ("error", text.splitlines()[0])
@@ -104,6 +107,28 @@ def _warm() -> None:
         pass
 
 
+def _resident() -> tuple[float, float] | None:
+    """This process's resident set now and its peak so far, bytes (Linux ``/proc``; None
+    where they are unknown)."""
+    try:
+        with open("/proc/self/statm") as f:
+            now = float(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+        with open("/proc/self/status") as f:
+            peak = next(float(line.split()[1]) * 1024 for line in f
+                        if line.startswith("VmHWM:"))
+    except (OSError, ValueError, IndexError, StopIteration):
+        return None
+    return now, peak
+
+
+def _memory_mb(before: tuple[float, float] | None) -> float:
+    """The growth of the resident set's peak since ``before`` (:func:`_resident`), MB."""
+    after = _resident()
+    if before is None or after is None:
+        return math.nan
+    return max(0.0, after[1] - before[0]) / 2**20
+
+
 def execute_run(run) -> dict[str, Any]:
     """Run one run in a forked child process killed at its limit; its metrics, or a row
     saying how it failed.
@@ -119,7 +144,10 @@ def execute_run(run) -> dict[str, Any]:
         The adapter's metrics (:mod:`gwac.bench.adapters`); for a run that raised
         ``status`` ``error`` and ``error`` the exception's first line, for one past its limit
         ``time_limit``, for one whose process died ``crashed``; ``solved`` False then and
-        ``time`` the wall time until it was stopped. Every row also has ``wall_time``.
+        ``time`` the wall time until it was stopped. Every row also has ``wall_time``
+        (seconds); a run that ends also ``memory``: its peak memory in MB, as OMPL's
+        benchmarks measure it, the growth of its process's resident set (the forked child's
+        peak, ``VmHWM``, less its resident set when it started; NaN off Linux).
     """
     reason = skip_reason(run.config)
     if reason is not None:
@@ -199,7 +227,8 @@ def _say(stream, line: str) -> None:
 def run_experiment(experiment, out: str | Path, *, workers: int | None = None,
                    scheduler: str | None = None, resume: bool = False,
                    log: Any = sys.stderr,
-                   on_row: Callable[[Any, dict[str, Any]], None] | None = None) -> BenchSummary:
+                   on_row: Callable[[Any, dict[str, Any]], None] | None = None,
+                   progress: Callable[[int, str], Any] | None = None) -> BenchSummary:
     """Run an experiment's runs on Dask and write their rows to ``out``.
 
     Parameters
@@ -221,6 +250,16 @@ def run_experiment(experiment, out: str | Path, *, workers: int | None = None,
         none.
     on_row : callable, optional
         Called as ``on_row(run, row)`` after each row is committed.
+    progress : callable, optional
+        A progress-bar maker, ``progress(total, description)`` returning an object with
+        ``update(done, info)`` and ``close()`` (:func:`gwac.progress.make_progress`); with
+        one, the bar replaces the per-run lines.
+
+    Notes
+    -----
+    At most :data:`IN_FLIGHT_PER_WORKER` runs per worker are submitted at a time, the next
+    as each row comes back, so the memory of the client and the scheduler does not grow with
+    the size of the experiment.
 
     Returns
     -------
@@ -256,20 +295,47 @@ def run_experiment(experiment, out: str | Path, *, workers: int | None = None,
                 _say(log, reason)
         if todo:
             _dispatch(distributed, experiment, db, todo, workers, scheduler, log, on_row,
-                      summary)
+                      summary, progress)
         db.finish()
     return summary
 
 
-def _dispatch(distributed, experiment, db, todo, workers, scheduler, log, on_row,
-              summary) -> None:
-    client, cluster = _client(distributed, workers, scheduler)
+#: Tasks in flight per worker: enough to keep every worker busy, few enough that an
+#: experiment of any size holds a bounded number of runs and results at once.
+IN_FLIGHT_PER_WORKER = 4
+
+
+def _n_workers(client, workers: int | None) -> int:
+    if workers is not None:
+        return workers
     try:
-        futures = {client.submit(execute_run, run, pure=False,
-                                 key=f"gwac-bench-{run.index}-{os.getpid()}-{time.time_ns()}"):
-                   run for run in todo}
+        return max(1, len(client.scheduler_info().get("workers", {})))
+    except Exception:  # noqa: BLE001 - only sizes the window
+        return os.cpu_count() or 1
+
+
+def _dispatch(distributed, experiment, db, todo, workers, scheduler, log, on_row,
+              summary, progress) -> None:
+    client, cluster = _client(distributed, workers, scheduler)
+    bar = None if progress is None else progress(len(todo), experiment.name)
+    try:
+        window = IN_FLIGHT_PER_WORKER * _n_workers(client, workers)
+        pending = iter(todo)
+        futures: dict[Any, Any] = {}
+
+        def submit() -> Any:
+            run = next(pending, None)
+            if run is None:
+                return None
+            fut = client.submit(execute_run, run, pure=False,
+                                key=f"gwac-bench-{run.index}-{os.getpid()}-{time.time_ns()}")
+            futures[fut] = run
+            return fut
+
+        queue = distributed.as_completed([f for f in (submit() for _ in range(window))
+                                          if f is not None])
         done = 0
-        for fut in distributed.as_completed(list(futures)):
+        for fut in queue:
             run = futures.pop(fut)
             try:
                 row = fut.result()
@@ -277,17 +343,26 @@ def _dispatch(distributed, experiment, db, todo, workers, scheduler, log, on_row
                 text = f"{type(exc).__name__}: {exc}".strip().splitlines()[0]
                 row = _failed("crashed", text, math.nan)
             fut.release()
+            nxt = submit()
+            if nxt is not None:
+                queue.add(nxt)
             db.record(run, row, experiment=experiment.name)
             db.commit()
             done += 1
             (summary.failed if row.get("status") in ("error", "crashed", "time_limit")
              else summary.done).append(run.id)
-            t = row.get("time")
-            _say(log, f"[{done}/{len(todo)}] {run.id}: {row.get('status')}"
-                      + (f" ({t:.3g} s)" if isinstance(t, float) and math.isfinite(t) else ""))
+            if bar is not None:
+                bar.update(done, f"{run.id}: {row.get('status')}")
+            else:
+                t = row.get("time")
+                _say(log, f"[{done}/{len(todo)}] {run.id}: {row.get('status')}"
+                          + (f" ({t:.3g} s)" if isinstance(t, float) and math.isfinite(t)
+                             else ""))
             if on_row is not None:
                 on_row(run, row)
     finally:
+        if bar is not None:
+            bar.close()
         client.close()
         if cluster is not None:
             cluster.close()
