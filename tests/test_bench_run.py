@@ -157,6 +157,84 @@ def test_a_run_past_its_limit_is_stopped(monkeypatch):
     assert row["time"] >= 0.5
 
 
+def test_a_run_reports_its_peak_memory(monkeypatch):
+    real = adapters_mod.ADAPTERS["gwac-exact"]
+
+    def hungry(*args):
+        block = bytearray(150 * 2**20)  # 150 MB, touched
+        block[:: 4096] = b"x" * len(block[:: 4096])
+        return real(*args)
+
+    small = execute_run(_one_run())["memory"]
+    monkeypatch.setitem(adapters_mod.ADAPTERS, "gwac-exact", hungry)
+    big = execute_run(_one_run())["memory"]
+    assert 150.0 <= big < 150.0 + small + 50.0
+    assert small < 100.0
+
+
+class _FakeFuture:
+    def __init__(self, fn, arg, log):
+        self.fn, self.arg, self.log = fn, arg, log
+
+    def result(self):
+        return {"status": "ok", "solved": True, "time": 0.0}
+
+    def release(self):
+        self.log["in_flight"] -= 1
+
+
+class _FakeDistributed:
+    """Just enough of dask.distributed to watch how many tasks are in flight."""
+
+    def __init__(self):
+        self.log = {"in_flight": 0, "most": 0, "submitted": 0}
+        outer = self
+
+        class Client:
+            def __init__(self, *_a, **_k):
+                pass
+
+            def submit(self, fn, arg, **_k):
+                outer.log["in_flight"] += 1
+                outer.log["submitted"] += 1
+                outer.log["most"] = max(outer.log["most"], outer.log["in_flight"])
+                return _FakeFuture(fn, arg, outer.log)
+
+            def scheduler_info(self):
+                return {"workers": {"a": {}, "b": {}}}
+
+            def close(self):
+                pass
+
+        class AsCompleted:
+            def __init__(self, futures):
+                self.queue = list(futures)
+
+            def add(self, fut):
+                self.queue.append(fut)
+
+            def __iter__(self):
+                while self.queue:
+                    yield self.queue.pop(0)
+
+        self.Client = Client
+        self.as_completed = AsCompleted
+
+
+def test_at_most_a_few_runs_per_worker_are_in_flight(tmp_path):
+    from gwac.bench import runner
+
+    exp = experiment_from_dict({"experiment": "t", "scenes": [
+        {"generate": "env1", "seeds": list(range(40))}], "runs": [{"planner": "gwac-exact"}]})
+    fake = _FakeDistributed()
+    with runner.BenchmarkDB(tmp_path / "r.db") as db:
+        summary = runner.BenchSummary()
+        runner._dispatch(fake, exp, db, exp.expand(), None, "tcp://fake:1", None, None,
+                         summary, None)
+    assert fake.log["submitted"] == 40 and len(summary.done) == 40
+    assert fake.log["most"] == runner.IN_FLIGHT_PER_WORKER * 2 < 40
+
+
 # -- the runner on Dask, through the command line -------------------------------------------
 
 EXPERIMENT = textwrap.dedent("""\

@@ -627,6 +627,24 @@ def cmd_bench_run(args) -> int:
     return EXIT_OK
 
 
+def cmd_bench_report(args) -> int:
+    from .bench.results import load_results
+    from .plotting.bench import write_report
+
+    res = load_results(args.results)
+    if not res.rows:
+        raise _Fail(f"{args.results}: holds no runs")
+    if args.metric:
+        unknown = [m for m in args.metric if m not in res.metrics]
+        if unknown:
+            raise _Fail(f"--metric: {unknown[0]!r} is not a metric of {args.results} (it has: "
+                        f"{', '.join(res.metrics)})")
+    index = write_report(res, args.out, metrics=args.metric)
+    _echo(args, f"wrote {index} ({len(res.rows)} runs, {len(res.planners)} planners and "
+                f"strategies; figures and CSV beside it)")
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``gwac`` (exposed for documentation and tests)."""
     parser = _Parser(
@@ -785,6 +803,18 @@ def build_parser() -> argparse.ArgumentParser:
                         "refused)")
     p.add_argument("--quiet", action="store_true",
                    help="print nothing but errors (no per-run lines on stderr, no summary)")
+    p = bench.add_parser("report", help="figures, tables of medians, CSV and one index.html "
+                                        "from a results database",
+                         description="figures (box plots per metric, success bars), tables "
+                                     "of medians, CSV and one self-contained index.html from "
+                                     "a results database")
+    p.set_defaults(func=cmd_bench_report)
+    p.add_argument("results", metavar="RESULTS.db", help="the results database")
+    p.add_argument("--out", required=True, metavar="DIR", help="the report's folder")
+    p.add_argument("--metric", action="append", metavar="NAME",
+                   help="a metric to show (repeatable; default: the usual ones the database "
+                        "has)")
+    p.add_argument("--quiet", action="store_true", help="print nothing but errors")
 
     p = add("demo", cmd_demo,
             "plan and simulate the built-in Environment 1; write figures, animation, run.json")

@@ -213,8 +213,11 @@ def _client(distributed, workers: int | None, scheduler: str | None):
     n = workers if workers is not None else (os.cpu_count() or 1)
     import logging
 
+    # No dashboard; the scheduler's own HTTP routes on a free port (its default, 8787, may be
+    # another cluster's, and taking it would print a warning).
     cluster = distributed.LocalCluster(
         n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+        scheduler_kwargs={"dashboard": False, "dashboard_address": ":0"},
         env={"NUMBA_NUM_THREADS": "1"}, silence_logs=logging.CRITICAL)
     return distributed.Client(cluster), cluster
 

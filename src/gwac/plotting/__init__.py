@@ -2,7 +2,9 @@
 figures are drawn on :class:`matplotlib.figure.Figure` objects with an Agg canvas.
 
 * :mod:`gwac.plotting.figures` -- scenes, plans, runs, GA convergence, :func:`save_figure`;
-* :mod:`gwac.plotting.animation` -- :func:`animate_run` (GIF, MP4) and event wording.
+* :mod:`gwac.plotting.animation` -- :func:`animate_run` (GIF, MP4) and event wording;
+* :mod:`gwac.plotting.bench` -- the figures and the HTML page of ``gwac bench report``
+  (imported on its own: ``from gwac.plotting.bench import write_report``).
 """
 
 from __future__ import annotations
