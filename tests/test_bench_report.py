@@ -227,3 +227,13 @@ def test_a_real_run_row_is_reported(tmp_path):
     assert res.values("arrival_ratio", "gwac-exact").size == 0
     index = write_report(res, tmp_path / "rep")
     assert "simulate-gwac" in index.read_text()
+
+
+def test_bench_schema_prints_the_experiment_files_schema():
+    import json
+
+    from gwac.bench.experiment import experiment_json_schema
+
+    rc, out, _ = _cli("bench", "schema")
+    assert rc == 0 and json.loads(out) == experiment_json_schema()
+    assert "runs" in json.loads(out)["properties"]

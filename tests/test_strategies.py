@@ -18,7 +18,11 @@ DATA = Path(__file__).parent / "data"
 
 def test_every_named_strategy_drives_the_paper_scene_to_its_goal_with_a_clean_audit():
     scn = gwac.load_scenario("fig5")
+    from gwac.online.orca import missing
+
     for name in STRATEGIES:
+        if name == "orca" and missing():
+            continue
         run = gwac.simulate(scn, method="exact", strategy=name)
         assert run.status is RunStatus.REACHED and run.audit.ok, name
         assert run.strategy == name and run.to_dict()["strategy"] == name
@@ -105,3 +109,12 @@ def test_strategies_are_made_from_the_context():
     assert isinstance(make_strategy("gwac", ctx), GwacStrategy)
     s = make_strategy("gwac-steer", ctx)
     assert isinstance(s, SteerStrategy) and s.ctx is ctx
+
+
+def test_the_command_line_offers_every_named_strategy():
+    from gwac.cli import build_parser
+
+    sub = next(a for a in build_parser()._actions if a.dest == "command")
+    simulate = sub.choices["simulate"]
+    strategy = next(a for a in simulate._actions if a.dest == "strategy")
+    assert tuple(strategy.choices) == tuple(STRATEGIES)

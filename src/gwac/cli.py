@@ -627,6 +627,13 @@ def cmd_bench_run(args) -> int:
     return EXIT_OK
 
 
+def cmd_bench_schema(args) -> int:
+    from .bench.experiment import experiment_json_schema
+
+    print(json.dumps(experiment_json_schema(), indent=1))
+    return EXIT_OK
+
+
 def cmd_bench_report(args) -> int:
     from .bench.results import load_results
     from .plotting.bench import write_report
@@ -702,10 +709,12 @@ def build_parser() -> argparse.ArgumentParser:
             "plan, then drive the robot through the moving obstacles and audit the run")
     p.add_argument("file", metavar="FILE", help="scenario file or built-in name")
     p.add_argument("--method", choices=("ga", "exact"), help="global planner")
-    p.add_argument("--strategy", choices=("gwac", "vo", "gwac-steer"), default="gwac",
+    p.add_argument("--strategy", choices=("gwac", "vo", "gwac-steer", "orca", "wait"),
+                   default="gwac",
                    help="on-line strategy: gwac (the paper's W/A C, default), vo (a "
-                        "velocity-obstacle baseline) or gwac-steer (W/A C, steering like vo "
-                        "where it would wait or detour: for crowds)")
+                        "velocity-obstacle baseline), gwac-steer (W/A C, steering like vo "
+                        "where it would wait or detour: for crowds), orca (RVO2 through "
+                        "pyrvo: pip install gwac[peers]) or wait (stop-and-go along the path)")
     p.add_argument("--seed", type=int, metavar="S", help="random seed (default: the file's)")
     p.add_argument("--sensing-period", type=float, metavar="S",
                    help="sensing period in seconds (default 0.1)")
@@ -803,6 +812,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "refused)")
     p.add_argument("--quiet", action="store_true",
                    help="print nothing but errors (no per-run lines on stderr, no summary)")
+    p = bench.add_parser("schema", help="print the JSON Schema of the experiment file",
+                         description="print the JSON Schema of the experiment file")
+    p.set_defaults(func=cmd_bench_schema)
     p = bench.add_parser("report", help="figures, tables of medians, CSV and one index.html "
                                         "from a results database",
                          description="figures (box plots per metric, success bars), tables "

@@ -95,7 +95,9 @@ def simulate(scenario: Scenario | Problem, *, method: str | None = None, seed: S
     strategy : str or Strategy, optional
         Who decides on-line (:mod:`gwac.online.strategy`): ``"gwac"`` (the paper's W/A C,
         default), ``"vo"`` (the velocity-obstacle baseline), ``"gwac-steer"`` (W/A C with
-        the ``vo`` steering where it would wait or detour), or a :class:`Strategy` object.
+        the ``vo`` steering where it would wait or detour), ``"orca"`` (RVO2 through the
+        optional ``pyrvo``), ``"wait"`` (stop-and-go along the path), or a
+        :class:`Strategy` object.
 
     Returns
     -------

@@ -14,7 +14,10 @@ Strategies:
 * ``vo`` (:class:`gwac.online.vo.VOStrategy`): a sampling velocity-obstacle robot, the
   baseline;
 * ``gwac-steer`` (:class:`SteerStrategy`): W/A C where it cruises or accelerates, the ``vo``
-  steering where it would wait, detour round a moving obstacle or step aside (for crowds).
+  steering where it would wait, detour round a moving obstacle or step aside (for crowds);
+* ``orca`` (:class:`gwac.online.orca.OrcaStrategy`): ORCA (RVO2) through the optional
+  ``pyrvo`` package (``pip install gwac[peers]``);
+* ``wait`` (:class:`gwac.online.wait.WaitStrategy`): stop-and-go along the global path.
 
 Write your own by implementing :class:`Strategy` (a ``name`` and a ``decide`` method) and pass
 an instance to :func:`gwac.simulate` (``strategy=``).
@@ -162,9 +165,21 @@ def _vo(ctx: DynamicContext) -> Strategy:
     return VOStrategy(ctx)
 
 
+def _orca(ctx: DynamicContext) -> Strategy:
+    from .orca import OrcaStrategy  # imported when asked for (pyrvo is optional)
+
+    return OrcaStrategy(ctx)  # OptionError, one line, without pyrvo
+
+
+def _wait(ctx: DynamicContext) -> Strategy:
+    from .wait import WaitStrategy
+
+    return WaitStrategy(ctx)
+
+
 #: Strategy names and how to make each from a run's context.
-STRATEGIES: dict[str, Callable[[DynamicContext], Strategy]] = {"gwac": GwacStrategy, "vo": _vo,
-                                                               "gwac-steer": SteerStrategy}
+STRATEGIES: dict[str, Callable[[DynamicContext], Strategy]] = {
+    "gwac": GwacStrategy, "vo": _vo, "gwac-steer": SteerStrategy, "orca": _orca, "wait": _wait}
 
 
 def make_strategy(strategy: str | Strategy, ctx: DynamicContext) -> Strategy:
@@ -184,7 +199,8 @@ def make_strategy(strategy: str | Strategy, ctx: DynamicContext) -> Strategy:
     Raises
     ------
     OptionError
-        For an unknown name.
+        For an unknown name, or ``"orca"`` without the ``pyrvo`` package (the line
+        :func:`gwac.online.orca.missing` gives).
 
     Examples
     --------
@@ -192,10 +208,10 @@ def make_strategy(strategy: str | Strategy, ctx: DynamicContext) -> Strategy:
     >>> ctx = DynamicContext.from_problem(load_scenario("fig5"))
     >>> make_strategy("gwac", ctx).name
     'gwac'
-    >>> make_strategy("tabu", ctx)
+    >>> make_strategy("tabu", ctx)  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    gwac.errors.OptionError: unknown strategy 'tabu' (expected one of: gwac, vo, gwac-steer)
+    gwac.errors.OptionError: unknown strategy 'tabu' (expected one of: gwac, vo, ..., wait)
     """
     if isinstance(strategy, str):
         make = STRATEGIES.get(strategy)
