@@ -9,7 +9,7 @@ BIN := $(VENV)/bin
 $(BIN)/gwac: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
-	$(BIN)/python -m pip install -q -e ".[dev,docs,bench]"
+	$(BIN)/python -m pip install -q -e ".[dev,docs,bench,peers]"
 	touch $(BIN)/gwac
 
 demo: $(BIN)/gwac

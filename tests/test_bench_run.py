@@ -104,17 +104,37 @@ def test_an_online_row_along_the_ga_path_compares_it_with_the_optimum():
     assert row["length_ratio"] >= 1.0 - 1e-9 and row["avoidable"] == 0
 
 
-@pytest.mark.parametrize("run", [{"planner": "extremitypathfinder"}, {"planner": "pyvisgraph"},
-                                 {"planner": "ompl-rrtstar"}, {"planner": "ompl-bitstar"},
-                                 {"planner": "ompl-prmstar"}, {"simulate": "orca"},
-                                 {"simulate": "wait"},
+ABSENT = "pyvisgraph: not installed (pip install gwac[peers]); skipped"
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _pyvisgraph_absent():
+    """This module's experiments use pyvisgraph as the peer that is not installed (the
+    client decides what is skipped, so patching it here is enough)."""
+    real = adapters_mod._missing
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(adapters_mod, "_missing",
+                   lambda planner: ABSENT if planner == "pyvisgraph" else real(planner))
+        yield
+
+
+@pytest.mark.parametrize("run", [{"planner": "pyvisgraph"},
                                  {"simulate": "gwac", "planner": "pyvisgraph"}])
-def test_names_without_an_adapter_are_skipped_with_one_line(run):
+def test_a_peer_that_is_not_installed_is_skipped_with_one_line(run):
     cfg, = _configs([run]).configs
     reason = skip_reason(cfg)
     assert adapter_for(cfg) is None
-    assert reason is not None and "\n" not in reason and cfg.name in reason
+    assert reason is not None and "\n" not in reason and "pip install gwac[peers]" in reason
     assert execute_run(_configs([run]).expand()[0])["status"] == "skipped"
+
+
+def test_every_name_of_the_experiment_file_has_an_adapter():
+    from gwac.bench.experiment import PLANNERS, STRATEGIES
+
+    runs = [{"planner": p} for p in PLANNERS] + [{"simulate": s} for s in STRATEGIES]
+    for cfg in _configs(runs).configs:
+        reason = skip_reason(cfg)
+        assert reason is None or "not installed" in reason or "needs" in reason, reason
 
 
 # -- one run in a child process -----------------------------------------------------------
@@ -405,7 +425,8 @@ def test_an_existing_scheduler_and_a_worker_killed_in_the_middle(tmp_path):
     db = tmp_path / "r.db"
     killed: list[int] = []
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster, \
+                                  dashboard_address=None,
+                                  scheduler_kwargs={"dashboard_address": ":0"}) as cluster, \
             distributed.Client(cluster) as client:
         pids = list(client.run(os.getpid).values())
 

@@ -8,6 +8,10 @@ seconds) and returns a dict of metrics, the columns of the run's ``runs`` row:
 * every row: ``status`` (a word of :data:`gwac.bench.ompldb.BENCH_STATUSES`), ``solved``,
   ``time`` (planning seconds; for on-line rows the total decision time), ``path_length``
   and ``length_ratio`` (to the exact optimum of the same scene);
+* static rows also ``min_clearance`` (the path's smallest distance to the raw static
+  obstacles); peers' rows ``error`` (why gwac refused the peer's path, status
+  ``invalid_path``) and their own numbers (``convert_time``; OMPL's ``budget``,
+  ``iterations``, ``ompl_seed``, ``ompl_status``: :mod:`gwac.bench.peers.ompl`);
 * on-line rows also: ``arrival_time``, ``time_optimal_arrival`` and ``arrival_ratio``
   (:func:`gwac.evaluation.time_optimal_arrival` of the same path with the robot's speed
   limit raised to its top speed ``max_speed``: a lower bound for every strategy, so the ratio
@@ -17,11 +21,13 @@ seconds) and returns a dict of metrics, the columns of the run's ``runs`` row:
   ``avoidable`` / ``unavoidable`` (the audit's contacts), ``waits``, ``accelerations``,
   ``maneuvers`` (counts of those events), ``plan_time`` (the global planner's seconds).
 
-Undefined values are NaN (stored as NULL). Here are ``gwac-exact``, ``gwac-ga`` and
-``{simulate: gwac | vo | gwac-steer}`` along a gwac-exact or gwac-ga global path; the other
-names of the experiment file (the peers extremitypathfinder, pyvisgraph, ompl-*, and the
-strategies orca and wait) have no adapter yet: :func:`skip_reason` says so in one line.
-The limit is enforced by the runner (:mod:`gwac.bench.runner`), not here.
+Undefined values are NaN (stored as NULL). Here are ``gwac-exact``, ``gwac-ga``, the peers
+(``extremitypathfinder``, ``pyvisgraph``, ``ompl-rrtstar``, ``ompl-bitstar``,
+``ompl-prmstar``: :mod:`gwac.bench.peers`, each path checked by gwac) and
+``{simulate: gwac | vo | gwac-steer | orca | wait}`` along the global path of any of them.
+A peer whose package is not installed is skipped with one line (:func:`skip_reason`), and
+so is ``orca`` without ``pyrvo``. The limit is enforced by the runner
+(:mod:`gwac.bench.runner`), not here.
 
 Examples
 --------
@@ -33,31 +39,42 @@ Examples
 >>> row = adapter_for(exact)(load_scenario("fig5"), exact, None, 60.0)
 >>> row["status"], row["solved"], row["length_ratio"]
 ('ok', True, 1.0)
->>> skip_reason(peer)
-'pyvisgraph: no adapter in this version of gwac (skipped)'
+>>> skip_reason(peer) in (None, 'pyvisgraph: not installed (pip install gwac[peers]); skipped')
+True
 """
 
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable
 from typing import Any
 
+import numpy as np
+
 from ..online.kinds import EventKind
 from ..planning.planner import plan
-from ..planning.result import PlanStatus
+from ..planning.result import Method, PlanResult, PlanStatus
 from ..scenario.models import Scenario
+from ..scenario.problem import Problem, prepare
+from .experiment import OMPL_PLANNERS
+from .peers import PEERS, path_length, path_problem, peer_module
+from .peers import min_clearance as _clearance
 
-__all__ = ["ADAPTERS", "ONLINE_STRATEGIES", "adapter_for", "skip_reason", "plan_exact",
-           "plan_ga", "simulate_strategy"]
+__all__ = ["ADAPTERS", "ONLINE_STRATEGIES", "ONLINE_BUDGET_FRACTION", "adapter_for",
+           "skip_reason", "plan_exact", "plan_ga", "plan_peer", "simulate_strategy"]
 
 NAN = float("nan")
 
 #: The strategies that :func:`simulate_strategy` drives (:func:`gwac.online.simulate`).
-ONLINE_STRATEGIES = ("gwac", "vo", "gwac-steer")
+ONLINE_STRATEGIES = ("gwac", "vo", "gwac-steer", "orca", "wait")
 
-#: The global planners an on-line run may follow here.
-_GLOBAL = ("gwac-exact", "gwac-ga")
+#: The global planners an on-line run may follow here (a peer when it is installed).
+_GLOBAL = ("gwac-exact", "gwac-ga", *PEERS)
+
+#: The share of an on-line run's limit that an OMPL global planner gets (less the set-up):
+#: the simulation and its audit need the rest.
+ONLINE_BUDGET_FRACTION = 0.4
 
 
 def _ratio(value: float, reference: float) -> float:
@@ -69,17 +86,65 @@ def _ratio(value: float, reference: float) -> float:
 def _static_row(result, optimum: float) -> dict[str, Any]:
     ok = result.status == PlanStatus.OK
     length = float(result.length) if ok else NAN
+    clearance = NAN
+    if ok and result.problem is not None:
+        clearance = _clearance(result.problem, result.path)
     return {"status": str(result.status.value), "solved": bool(ok),
             "time": float(result.compute_time_s), "path_length": length,
-            "length_ratio": _ratio(length, optimum)}
+            "length_ratio": _ratio(length, optimum), "min_clearance": clearance}
 
 
-def _global(scn: Scenario, config, seed: int | None):
-    """The global plan of an on-line run and the exact one (the same object for gwac-exact)."""
-    exact = plan(scn, "exact")
+def _optimum(exact: PlanResult) -> float:
+    return float(exact.length) if exact.status == PlanStatus.OK else NAN
+
+
+def _run_peer(problem: Problem, config, seed: int | None, time_limit_s: float,
+              started: float, fraction: float | None) -> tuple[dict[str, Any], PlanResult | None]:
+    """The peer's row (``length_ratio`` still to fill in) and its path as a plan (None when
+    it has no valid path)."""
+    module = peer_module(config.planner)
+    if config.planner in OMPL_PLANNERS:
+        if seed is None:
+            seed = problem.scenario.planner.seed
+        spent = time.perf_counter() - started
+        room = module.budget(time_limit_s, spent, config.params,
+                             fraction=module.BUDGET_FRACTION if fraction is None else fraction)
+        got = module.plan(problem, config.planner, seed=seed, budget_s=room,
+                          params=config.params)
+    else:
+        got = module.plan(problem)
+    row: dict[str, Any] = {"status": got.status, "solved": False, "time": float(got.time_s),
+                           "path_length": NAN, "min_clearance": NAN, **got.extra}
+    if got.path is None:
+        return row, None
+    why = path_problem(problem, got.path)
+    if why is not None:
+        row.update(status="invalid_path", error=f"{config.planner}: {why}")
+        return row, None
+    length = path_length(got.path)
+    row.update(status="ok", solved=True, path_length=length,
+               min_clearance=_clearance(problem, got.path))
+    result = PlanResult(Method.EXACT, PlanStatus.OK, (), np.asarray(got.path, dtype=float),
+                        length, float(got.time_s), extra={"planner": config.planner},
+                        problem=problem)
+    return row, result
+
+
+def _global(scn: Scenario, config, seed: int | None, time_limit_s: float, started: float):
+    """The global plan of an on-line run (None when a peer has no valid path), the exact
+    one (the same object for gwac-exact) and the global planner's static row."""
+    problem = prepare(scn)
+    exact = plan(problem, "exact")
+    optimum = _optimum(exact)
     if config.planner == "gwac-exact":
-        return exact, exact
-    return plan(scn, "ga", seed=seed, ga=config.ga), exact
+        return exact, exact, _static_row(exact, optimum)
+    if config.planner == "gwac-ga":
+        glob = plan(problem, "ga", seed=seed, ga=config.ga)
+        return glob, exact, _static_row(glob, optimum)
+    row, glob = _run_peer(problem, config, seed, time_limit_s, started,
+                          ONLINE_BUDGET_FRACTION)
+    row["length_ratio"] = _ratio(row["path_length"], optimum)
+    return glob, exact, row
 
 
 def _at_top_speed(scn: Scenario) -> Scenario:
@@ -135,16 +200,51 @@ def plan_ga(scn: Scenario, config, seed: int | None, time_limit_s: float) -> dic
         The metrics of the module docstring; ``length_ratio`` against
         :func:`gwac.plan` with ``"exact"`` (not counted in ``time``).
     """
-    result = plan(scn, "ga", seed=seed, ga=config.ga)
-    exact = plan(scn, "exact")
-    optimum = float(exact.length) if exact.status == PlanStatus.OK else NAN
-    return _static_row(result, optimum)
+    problem = prepare(scn)
+    result = plan(problem, "ga", seed=seed, ga=config.ga)
+    return _static_row(result, _optimum(plan(problem, "exact")))
+
+
+def plan_peer(scn: Scenario, config, seed: int | None, time_limit_s: float) -> dict[str, Any]:
+    """A peer planner (``extremitypathfinder``, ``pyvisgraph``, ``ompl-*``) on gwac's search
+    space (:mod:`gwac.bench.peers`), its path checked by gwac.
+
+    Parameters
+    ----------
+    scn : Scenario
+        The run's scene.
+    config : gwac.bench.experiment.RunConfig
+        The run's configuration (``config.params``: the OMPL planners' parameters).
+    seed : int or None
+        The OMPL planners' seed (None: the scene's ``planner.seed``); the visibility-graph
+        peers are deterministic.
+    time_limit_s : float
+        The run's limit: an OMPL planner's budget is
+        :data:`gwac.bench.peers.ompl.BUDGET_FRACTION` of it, less the seconds spent here
+        before it starts (the exact optimum, the set-up).
+
+    Returns
+    -------
+    dict
+        The metrics of the module docstring: ``status`` ``ok`` (a valid path),
+        ``no_path`` (the peer found none), ``invalid_path`` (the peer's path touches the
+        enlarged obstacles' interiors, leaves the world, or does not join the start to the
+        goal; ``error`` says how), ``invalid_start`` / ``invalid_goal`` (an end inside an
+        enlarged obstacle or outside the world: the peer is not called); ``length_ratio``
+        against gwac's exact optimum (not counted in ``time``).
+    """
+    started = time.perf_counter()
+    problem = prepare(scn)
+    optimum = _optimum(plan(problem, "exact"))
+    row, _ = _run_peer(problem, config, seed, time_limit_s, started, None)
+    row["length_ratio"] = _ratio(row["path_length"], optimum)
+    return row
 
 
 def simulate_strategy(scn: Scenario, config, seed: int | None,
                       time_limit_s: float) -> dict[str, Any]:
     """``{simulate: S}``: the on-line phase with strategy ``S`` along the global path of
-    ``config.planner`` (gwac-exact or gwac-ga), audited.
+    ``config.planner`` (gwac-exact, gwac-ga or a peer, whose path gwac checks first), audited.
 
     Parameters
     ----------
@@ -153,15 +253,16 @@ def simulate_strategy(scn: Scenario, config, seed: int | None,
     config : gwac.bench.experiment.RunConfig
         The run's configuration (``config.strategy`` one of :data:`ONLINE_STRATEGIES`).
     seed : int or None
-        The global GA's seed (gwac-ga paths only).
+        The global planner's seed (gwac-ga and OMPL paths only).
     time_limit_s : float
-        The run's limit (enforced by the runner).
+        The run's limit (enforced by the runner); an OMPL global planner's budget is
+        :data:`ONLINE_BUDGET_FRACTION` of it, less the set-up.
 
     Returns
     -------
     dict
         The metrics of the module docstring; ``status`` is the run's (``reached``,
-        ``blocked``, ``timeout``) or the global planner's when it finds no path.
+        ``blocked``, ``timeout``) or the global planner's when it has no (valid) path.
     """
     from ..evaluation.reference import time_optimal_arrival
     from ..online.simulate import simulate
@@ -169,12 +270,12 @@ def simulate_strategy(scn: Scenario, config, seed: int | None,
     if config.dynamic is not None:
         scn = scn.model_copy(update={"planner": scn.planner.model_copy(
             update={"dynamic": config.dynamic})})
-    glob, exact = _global(scn, config, seed)
-    optimum = float(exact.length) if exact.status == PlanStatus.OK else NAN
-    if glob.status != PlanStatus.OK:
-        row = _static_row(glob, optimum)
-        row.update(plan_time=row["time"], time=0.0)
-        return row
+    started = time.perf_counter()
+    glob, exact, static = _global(scn, config, seed, time_limit_s, started)
+    optimum = _optimum(exact)
+    if glob is None or glob.status != PlanStatus.OK:
+        static.update(plan_time=static["time"], time=0.0)
+        return static
     run = simulate(scn, plan=glob, strategy=config.strategy)
     kinds = [e["kind"] for e in run.events]
     arrival = float(run.arrival_time_s) if run.arrival_time_s is not None else NAN
@@ -200,7 +301,12 @@ def simulate_strategy(scn: Scenario, config, seed: int | None,
 
 #: The static planners with an adapter here.
 ADAPTERS: dict[str, Callable[..., dict[str, Any]]] = {
-    "gwac-exact": plan_exact, "gwac-ga": plan_ga}
+    "gwac-exact": plan_exact, "gwac-ga": plan_ga, **{name: plan_peer for name in PEERS}}
+
+
+def _missing(planner: str) -> str | None:
+    """A peer's one line when its package is not installed (None for gwac's planners)."""
+    return peer_module(planner).missing() if planner in PEERS else None
 
 
 def skip_reason(config) -> str | None:
@@ -219,13 +325,20 @@ def skip_reason(config) -> str | None:
         if config.strategy not in ONLINE_STRATEGIES:
             return (f"{config.name}: strategy {config.strategy!r} has no adapter in this "
                     f"version of gwac (skipped)")
+        if config.strategy == "orca":
+            from ..online.orca import missing
+
+            why = missing()
+            if why is not None:
+                return f"{config.name}: {why} (skipped)"
         if config.planner not in _GLOBAL:
             return (f"{config.name}: global planner {config.planner!r} has no adapter in "
                     f"this version of gwac (skipped)")
-        return None
+        why = _missing(config.planner)
+        return None if why is None else f"{config.name}: {why}"
     if config.planner not in ADAPTERS:
         return f"{config.name}: no adapter in this version of gwac (skipped)"
-    return None
+    return _missing(config.planner)
 
 
 def adapter_for(config) -> Callable[..., dict[str, Any]] | None:

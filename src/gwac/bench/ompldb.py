@@ -46,9 +46,11 @@ __all__ = ["BENCH_STATUSES", "BenchmarkDB", "settings_text"]
 #: :class:`gwac.planning.result.PlanStatus`), on-line runs ``reached`` / ``blocked`` /
 #: ``timeout`` (as :class:`gwac.online.kinds.RunStatus`); the runner adds ``time_limit``
 #: (stopped at the run's limit), ``error`` (the planner raised), ``crashed`` (its process
-#: died) and ``skipped`` (a peer package that is not installed).
+#: died) and ``skipped`` (a peer package that is not installed; no row is written for it
+#: today); ``invalid_path``: a peer's path that gwac's own check refused.
 BENCH_STATUSES = ("ok", "no_path", "infeasible", "invalid_start", "invalid_goal", "reached",
-                  "blocked", "timeout", "time_limit", "error", "crashed", "skipped")
+                  "blocked", "timeout", "time_limit", "error", "crashed", "skipped",
+                  "invalid_path")
 
 # The statements of ompl_benchmark_statistics.py (readBenchmarkLog), word for word.
 _OMPL_SCHEMA = """CREATE TABLE IF NOT EXISTS experiments
