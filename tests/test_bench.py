@@ -100,6 +100,20 @@ def test_file_scenes_are_the_scenario_files_of_the_glob(example):
     assert scenario_to_dict(files[1].build()) == want
 
 
+def test_file_scenes_may_name_their_kind(example):
+    text = example.read_text().replace('{file: "maps/*.yaml"}',
+                                       '{file: "maps/*.yaml", kind: maps}')
+    assert text != example.read_text()
+    other = example.with_name("kinds.yaml")
+    other.write_text(text)
+    kinds = {s.id: s.kind for s in load_experiment(other).scenes}
+    assert kinds["maps/a.yaml"] == kinds["maps/b.yaml"] == "maps"
+    assert kinds["env1-s0"] == "env1"
+    other.write_text(text.replace("kind: maps", "kind: 'two words'"))
+    with pytest.raises(ScenarioError, match="kind"):
+        load_experiment(other)
+
+
 def test_generated_scenes_are_those_of_generate_scene(example):
     from gwac.maps.generate import generate_scene
 

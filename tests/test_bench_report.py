@@ -164,7 +164,12 @@ def test_the_report_renders_in_a_headless_browser(database, tmp_path):
 
     index = write_report(load_results(database[0]), tmp_path / "rep")
     shot = tmp_path / "shot.png"
-    subprocess.run([browser, "--headless", "--no-sandbox", "--disable-gpu",
+    # the flags keep chromium off the network (this machine's is closed) and out of the
+    # user's profile
+    subprocess.run([browser, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
+                    "--no-first-run", "--disable-background-networking",
+                    "--disable-component-update", "--disable-sync",
+                    f"--user-data-dir={tmp_path / 'profile'}",
                     "--hide-scrollbars", "--window-size=1200,1600",
                     f"--screenshot={shot}", index.as_uri()],
                    check=True, capture_output=True, timeout=120)

@@ -110,6 +110,9 @@ class FileScenes(BaseModel):
     model_config = _CONFIG
     file: Annotated[str, Field(min_length=1, max_length=1000)] = Field(
         description="a glob of scenario files (.yaml, .yml, .json)")
+    kind: Annotated[str, Field(min_length=1, max_length=100, pattern=r"^[A-Za-z0-9_.-]+$")] = \
+        Field("file", description="the scene kind of these scenes in the results (the "
+                                  "report's per-kind panels), e.g. maps or crowds")
 
 
 class _RunBase(BaseModel):
@@ -495,7 +498,8 @@ def experiment_from_dict(data: Any, base_dir: str | Path = ".", source: str | No
                                n_obstacles=entry.n_obstacles, n_moving=entry.n_moving)
                      for s in entry.seeds]
         else:
-            found = _glob_scenes(entry.file, base, f"{here}.file", source, check_files)
+            found = _glob_scenes(entry.file, base, f"{here}.file", source, check_files,
+                                 entry.kind)
         for s in found:
             if s.id in where_of:
                 raise ScenarioError(f"scene {s.id!r} is already in {where_of[s.id]} (each "
@@ -508,7 +512,7 @@ def experiment_from_dict(data: Any, base_dir: str | Path = ".", source: str | No
 
 
 def _glob_scenes(pattern: str, base: Path, where: str, source: str | None,
-                 check: bool) -> list[SceneSpec]:
+                 check: bool, kind: str = "file") -> list[SceneSpec]:
     full = Path(pattern) if Path(pattern).is_absolute() else base / pattern
     paths = sorted(Path(p) for p in glob.glob(str(full), recursive=True))
     paths = [p for p in paths if p.is_file()]
@@ -530,7 +534,7 @@ def _glob_scenes(pattern: str, base: Path, where: str, source: str | None,
             except ScenarioError as exc:
                 inner = ": ".join(x for x in (sid, exc.field, exc.problem) if x)
                 raise ScenarioError(inner, field=where, source=source) from None
-        out.append(SceneSpec(sid, "file", path=p.resolve()))
+        out.append(SceneSpec(sid, kind, path=p.resolve()))
     return out
 
 
