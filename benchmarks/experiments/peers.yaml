@@ -17,9 +17,9 @@ runs:
   - {planner: gwac-ga, seeds: [0, 1, 2]}
   - {planner: extremitypathfinder}
   - {planner: pyvisgraph}
-  - {planner: ompl-rrtstar, seeds: [0, 1], time_limit_s: 2}
-  - {planner: ompl-bitstar, seeds: [0, 1], time_limit_s: 2}
-  - {planner: ompl-prmstar, seeds: [0, 1], time_limit_s: 2}
+  - {planner: ompl-rrtstar, seeds: [0, 1], params: {budget_s: 1.0}, time_limit_s: 5}
+  - {planner: ompl-bitstar, seeds: [0, 1], params: {budget_s: 1.0}, time_limit_s: 5}
+  - {planner: ompl-prmstar, seeds: [0, 1], params: {budget_s: 1.0}, time_limit_s: 5}
   - {simulate: gwac}
   - {simulate: gwac-steer}
   - {simulate: vo}

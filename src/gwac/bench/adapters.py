@@ -3,7 +3,8 @@ run of an experiment into a row of metrics.
 
 An adapter is called as ``adapter(scenario, config, seed, time_limit_s)`` (the scenario
 built, the run's :class:`~gwac.bench.experiment.RunConfig`, its seed or None, its limit in
-seconds) and returns a dict of metrics, the columns of the run's ``runs`` row:
+seconds: from the runner, what is left of the run's limit once its scene is built) and
+returns a dict of metrics, the columns of the run's ``runs`` row:
 
 * every row: ``status`` (a word of :data:`gwac.bench.ompldb.BENCH_STATUSES`), ``solved``,
   ``time`` (planning seconds; for on-line rows the total decision time), ``path_length``

@@ -95,9 +95,11 @@ class BenchResults:
 
     @property
     def planners(self) -> list[str]:
-        """The planners' and strategies' names, in the order of their first row."""
+        """The planners' and strategies' names: the static planners, then the on-line
+        runs (``simulate-*``), each in the order of their first row."""
         if not self._planners:
-            self._planners = list(dict.fromkeys(r["planner"] for r in self.rows))
+            seen = list(dict.fromkeys(r["planner"] for r in self.rows))
+            self._planners = sorted(seen, key=lambda n: n.startswith("simulate-"))
         return self._planners
 
     @property

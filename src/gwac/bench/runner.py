@@ -58,10 +58,14 @@ def _failed(status: str, error: str, elapsed: float) -> dict[str, Any]:
 def _child(fd: int, run) -> None:  # pragma: no cover - runs in the forked child
     try:
         try:
+            started = time.perf_counter()
             before = _resident()
             scn = run.scene.build()
             adapter = adapter_for(run.config)
-            row = adapter(scn, run.config, run.seed, run.time_limit_s)
+            # the adapter gets what is left of the limit (a time-budgeted planner sizes its
+            # budget by it): building the scene counts
+            left = run.time_limit_s - (time.perf_counter() - started)
+            row = adapter(scn, run.config, run.seed, left)
             row.setdefault("memory", _memory_mb(before))
             message: tuple = ("ok", row)
         except BaseException as exc:  # noqa: BLE001 - every failure is a row

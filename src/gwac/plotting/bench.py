@@ -46,6 +46,7 @@ from ..bench.results import METRIC_LABELS, BenchResults
 __all__ = ["plot_metric", "plot_success", "write_report"]
 
 _DPI = 110
+_MAX_WIDTH = 16.0  # inches: wider rows of panels wrap
 
 # One colour per planner, the same in every figure (matplotlib's tab10, then tab20's light
 # shades).
@@ -92,8 +93,13 @@ def plot_metric(res: BenchResults, metric: str, *, by_kind: bool = True) -> Figu
     groups = _groups(res, by_kind)
     planners = res.planners
     width = max(4.5, 0.75 * len(planners) + 1.8)
-    fig = Figure(figsize=(width * len(groups), 4.2), dpi=_DPI, layout="constrained")
-    axes = fig.subplots(1, len(groups), squeeze=False)[0]
+    ncols = max(1, min(len(groups), int(_MAX_WIDTH // width)))  # panels wrap into rows
+    nrows = math.ceil(len(groups) / ncols)
+    fig = Figure(figsize=(width * ncols, 4.2 * nrows), dpi=_DPI, layout="constrained")
+    grid = fig.subplots(nrows, ncols, squeeze=False)
+    for ax in grid.flat[len(groups):]:
+        ax.set_visible(False)
+    axes = list(grid.flat[:len(groups)])
     for ax, kind in zip(axes, groups, strict=True):
         data = [res.values(metric, p, kind) for p in planners]
         pos = [i for i, d in enumerate(data) if d.size]
@@ -108,6 +114,8 @@ def plot_metric(res: BenchResults, metric: str, *, by_kind: bool = True) -> Figu
             flat = np.concatenate([data[i] for i in pos])
             if flat.min() > 0 and flat.max() / flat.min() > 100.0:
                 ax.set_yscale("log")
+            else:
+                ax.ticklabel_format(axis="y", useOffset=False)
         ax.set_xticks(range(len(planners)),
                       [f"{p}\n(n={d.size})" for p, d in zip(planners, data, strict=True)],
                       rotation=30 if len(planners) > 4 else 0, ha="right"
@@ -117,7 +125,8 @@ def plot_metric(res: BenchResults, metric: str, *, by_kind: bool = True) -> Figu
         ax.grid(axis="y", alpha=0.3)
         if not pos:
             ax.text(0.5, 0.5, "no values", ha="center", va="center", transform=ax.transAxes)
-    axes[0].set_ylabel(_label(metric), fontsize=9)
+    for ax in grid[:, 0]:
+        ax.set_ylabel(_label(metric), fontsize=9)
     return fig
 
 

@@ -64,10 +64,18 @@ def plan(problem: Problem) -> PeerPlan:
     PeerPlan
         ``time_s`` covers the merge of the obstacles, the graph's build and the query.
     """
+    import threading
+
+    import tqdm
     from pyvisgraph import Point, VisGraph
     from pyvisgraph.graph import Edge, Graph
     from pyvisgraph.shortest_path import shortest_path
     from pyvisgraph.visible_vertices import visible_vertices
+
+    # pyvisgraph's (disabled) progress bar makes tqdm create a multiprocessing lock, a
+    # semaphore that a run's process, ended by os._exit, leaves to the resource tracker
+    # (a 'leaked semaphore' warning when the experiment ends): a thread lock does here
+    tqdm.tqdm.set_lock(threading.RLock())
 
     bad = end_status(problem)
     if bad is not None:
