@@ -90,7 +90,7 @@ from .context import DynamicContext
 from .decision import Decision, _pt
 from .kinds import DecisionKind, EventKind
 from .route import Route, Sensed
-from .vo import VOStrategy
+from .vo import VOStrategy, _reroute
 
 __all__ = ["OrcaStrategy", "missing", "MISSING"]
 
@@ -343,33 +343,8 @@ class OrcaStrategy:
             # a move cut short by news: head for the route's vertex, not the move's end
             route = Route(np.vstack([pos[None, :], route.points[2:]]))
         self._via = None
+        route = _reroute(self, vo, t, pos, route, known, events)
         target = route.points[1]
-        if not vo._static_free(pos[None, :], target[None, :])[0]:
-            path = vo._replan(pos, route.points[-1])
-            if path is not None:
-                route = Route(np.vstack([pos[None, :], path[1:]]))
-                target = route.points[1]
-                tail = route.points[1:]
-                same = (self._replanned is not None and len(tail) == len(self._replanned)
-                        and np.allclose(tail, self._replanned, rtol=0.0, atol=1e-9))
-                if not same:
-                    events.append({"kind": EventKind.REPLAN, "around": [],
-                                   "path": [_pt(p) for p in route.points]})
-                self._replanned = tail.copy()
-        stood = self._stuck_since
-        if stood is not None and t - max(stood, self._best_t) >= ctx.trap_wait - 1e-9:
-            # no progress for trap_wait s against obstacles standing on the way: a new global
-            # path around the ones standing still (tried again after another trap_wait)
-            self._stuck_since = t
-            standing = [ob for ob in known if ob.stopped]
-            path = self._replan_around(t, pos, route.points[-1], standing)
-            if path is not None:
-                route = Route(np.vstack([pos[None, :], path[1:]]))
-                target = route.points[1]
-                events.append({"kind": EventKind.REPLAN, "around": [ob.index for ob in standing],
-                               "path": [_pt(p) for p in route.points]})
-                self._replanned = route.points[1:].copy()
-                self._best_left, self._best_t = route.length, t
         dvec = target - pos
         dist = float(math.hypot(dvec[0], dvec[1]))
         u = dvec / dist

@@ -462,33 +462,8 @@ class VOStrategy:
         if len(route.points) < 2:  # at the goal
             return Decision(DecisionKind.WAIT, route, np.array([[0.0, t], [0.0, t + T]]),
                             until=t + T, standing=True, wait_at=pos)
+        route = _reroute(self, self, t, pos, route, known, events)
         target = route.points[1]
-        if not self._static_free(pos[None, :], target[None, :])[0]:
-            path = self._replan(pos, route.points[-1])
-            if path is not None:
-                route = Route(np.vstack([pos[None, :], path[1:]]))
-                target = route.points[1]
-                tail = route.points[1:]
-                same = (self._replanned is not None and len(tail) == len(self._replanned)
-                        and np.allclose(tail, self._replanned, rtol=0.0, atol=1e-9))
-                if not same:  # the same way again (pushed off it again): no new event
-                    events.append({"kind": EventKind.REPLAN, "around": [],
-                                   "path": [_pt(p) for p in route.points]})
-                self._replanned = tail.copy()
-        stood = self._stuck_since
-        if stood is not None and t - max(stood, self._best_t) >= ctx.trap_wait - 1e-9:
-            # no progress for trap_wait s against obstacles standing on the way: a new global
-            # path around the ones standing still (tried again after another trap_wait)
-            self._stuck_since = t
-            standing = [ob for ob in known if ob.stopped]
-            path = self._replan_around(t, pos, route.points[-1], standing)
-            if path is not None:
-                route = Route(np.vstack([pos[None, :], path[1:]]))
-                target = route.points[1]
-                events.append({"kind": EventKind.REPLAN, "around": [ob.index for ob in standing],
-                               "path": [_pt(p) for p in route.points]})
-                self._replanned = route.points[1:].copy()
-                self._best_left, self._best_t = route.length, t
         dvec = target - pos
         dist = float(math.hypot(dvec[0], dvec[1]))
         u = dvec / dist
@@ -620,3 +595,41 @@ class VOStrategy:
         if t < self._fast_until - 1e-9:
             return DecisionKind.ACCELERATE
         return DecisionKind.CRUISE
+
+
+def _reroute(host, vo: VOStrategy, t: float, pos: np.ndarray, route: Route,
+             known: list[Sensed], events: list[dict]) -> Route:
+    """The route a steering strategy (``vo``, ``orca``) heads along now: the same, or a new
+    one from where the robot stands when its next vertex is hidden by a static obstacle
+    (the robot was pushed off its path: ``vo._replan``), or round the obstacles standing
+    still after ``trap_wait`` seconds without progress (``host._replan_around``, tried again
+    after another ``trap_wait``). ``host`` keeps the state (``_replanned``,
+    ``_stuck_since``, ``_best_left``, ``_best_t``); the ``replan`` events go to ``events``.
+    """
+    ctx = vo.ctx
+    target = route.points[1]
+    if not vo._static_free(pos[None, :], target[None, :])[0]:
+        path = vo._replan(pos, route.points[-1])
+        if path is not None:
+            route = Route(np.vstack([pos[None, :], path[1:]]))
+            tail = route.points[1:]
+            same = (host._replanned is not None and len(tail) == len(host._replanned)
+                    and np.allclose(tail, host._replanned, rtol=0.0, atol=1e-9))
+            if not same:  # the same way again (pushed off it again): no new event
+                events.append({"kind": EventKind.REPLAN, "around": [],
+                               "path": [_pt(p) for p in route.points]})
+            host._replanned = tail.copy()
+    stood = host._stuck_since
+    if stood is not None and t - max(stood, host._best_t) >= ctx.trap_wait - 1e-9:
+        # no progress for trap_wait s against obstacles standing on the way: a new global
+        # path around the ones standing still (tried again after another trap_wait)
+        host._stuck_since = t
+        standing = [ob for ob in known if ob.stopped]
+        path = host._replan_around(t, pos, route.points[-1], standing)
+        if path is not None:
+            route = Route(np.vstack([pos[None, :], path[1:]]))
+            events.append({"kind": EventKind.REPLAN, "around": [ob.index for ob in standing],
+                           "path": [_pt(p) for p in route.points]})
+            host._replanned = route.points[1:].copy()
+            host._best_left, host._best_t = route.length, t
+    return route
