@@ -255,6 +255,29 @@ def test_at_most_a_few_runs_per_worker_are_in_flight(tmp_path):
     assert fake.log["most"] == runner.IN_FLIGHT_PER_WORKER * 2 < 40
 
 
+def test_rows_that_came_back_are_kept_when_the_experiment_is_stopped(tmp_path):
+    from gwac.bench import runner
+
+    exp = experiment_from_dict({"experiment": "t", "scenes": [
+        {"generate": "env1", "seeds": list(range(10))}], "runs": [{"planner": "gwac-exact"}]})
+    seen = []
+
+    def stop_after_three(run, row):
+        seen.append(run.id)
+        if len(seen) == 3:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt), runner.BenchmarkDB(tmp_path / "r.db") as db:
+        runner._dispatch(_FakeDistributed(), exp, db, exp.expand(), None, "tcp://fake:1", None,
+                         stop_after_three, runner.BenchSummary(), None)
+    conn = sqlite3.connect(tmp_path / "r.db")
+    try:
+        keys = sorted(k for (k,) in conn.execute("SELECT run_key FROM runs"))
+    finally:
+        conn.close()
+    assert keys == sorted(seen)
+
+
 # -- the runner on Dask, through the command line -------------------------------------------
 
 EXPERIMENT = textwrap.dedent("""\

@@ -7,7 +7,8 @@ is killed at the run's limit. A run that raises gives a row with status ``error`
 error text, one that exceeds its limit ``time_limit``, one whose process dies ``crashed``;
 the experiment goes on. :func:`run_experiment` sends the runs to a Dask ``LocalCluster``
 (or an existing scheduler) and writes the rows with :class:`gwac.bench.ompldb.BenchmarkDB`,
-one commit per row, so that ``resume`` finds what a stopped experiment had done.
+committed at least every :data:`COMMIT_EVERY_S` seconds and at the end, so that ``resume``
+finds what a stopped experiment had done (a stop loses at most that much work).
 
 Dask is an extra (``pip install gwac[bench]``); without it :func:`run_experiment` raises
 :class:`BenchSetupError` with the line to print.
@@ -41,8 +42,8 @@ from ..errors import GwacError, OptionError
 from .adapters import adapter_for, skip_reason
 from .ompldb import BenchmarkDB
 
-__all__ = ["BenchSetupError", "BenchSummary", "IN_FLIGHT_PER_WORKER", "execute_run",
-           "run_experiment", "INSTALL_HINT"]
+__all__ = ["BenchSetupError", "BenchSummary", "COMMIT_EVERY_S", "IN_FLIGHT_PER_WORKER",
+           "execute_run", "run_experiment", "INSTALL_HINT"]
 
 #: The line printed when Dask is not installed.
 INSTALL_HINT = "gwac bench run needs Dask distributed: pip install gwac[bench]"
@@ -256,7 +257,8 @@ def run_experiment(experiment, out: str | Path, *, workers: int | None = None,
         Where the one-line messages go (a skipped configuration, a finished run); None for
         none.
     on_row : callable, optional
-        Called as ``on_row(run, row)`` after each row is committed.
+        Called as ``on_row(run, row)`` after each row is written (committed within
+        :data:`COMMIT_EVERY_S` seconds).
     progress : callable, optional
         A progress-bar maker, ``progress(total, description)`` returning an object with
         ``update(done, info)`` and ``close()`` (:func:`gwac.progress.make_progress`); with
@@ -307,6 +309,11 @@ def run_experiment(experiment, out: str | Path, *, workers: int | None = None,
     return summary
 
 
+#: Rows are committed when this many seconds have passed since the last commit (and at
+#: the end): a commit (an fsync) took the client about 4 ms, a limit of a few hundred rows
+#: per second however many workers there are.
+COMMIT_EVERY_S = 1.0
+
 #: Tasks in flight per worker: enough to keep every worker busy, few enough that an
 #: experiment of any size holds a bounded number of runs and results at once.
 IN_FLIGHT_PER_WORKER = 4
@@ -342,6 +349,7 @@ def _dispatch(distributed, experiment, db, todo, workers, scheduler, log, on_row
         queue = distributed.as_completed([f for f in (submit() for _ in range(window))
                                           if f is not None])
         done = 0
+        committed = time.perf_counter()
         for fut in queue:
             run = futures.pop(fut)
             try:
@@ -354,7 +362,10 @@ def _dispatch(distributed, experiment, db, todo, workers, scheduler, log, on_row
             if nxt is not None:
                 queue.add(nxt)
             db.record(run, row, experiment=experiment.name)
-            db.commit()
+            now = time.perf_counter()
+            if now - committed >= COMMIT_EVERY_S:
+                db.commit()
+                committed = now
             done += 1
             (summary.failed if row.get("status") in ("error", "crashed", "time_limit")
              else summary.done).append(run.id)
@@ -368,6 +379,7 @@ def _dispatch(distributed, experiment, db, todo, workers, scheduler, log, on_row
             if on_row is not None:
                 on_row(run, row)
     finally:
+        db.commit()  # what came back, also when the experiment is stopped (Ctrl-C)
         if bar is not None:
             bar.close()
         client.close()
