@@ -255,6 +255,34 @@ def test_at_most_a_few_runs_per_worker_are_in_flight(tmp_path):
     assert fake.log["most"] == runner.IN_FLIGHT_PER_WORKER * 2 < 40
 
 
+def test_a_progress_bar_counts_the_rows(tmp_path):
+    from gwac.bench import runner
+
+    calls = []
+
+    class Bar:
+        def update(self, done, info):
+            calls.append((done, info))
+
+        def close(self):
+            calls.append("closed")
+
+    def make(total, description):
+        calls.append((total, description))
+        return Bar()
+
+    exp = experiment_from_dict({"experiment": "bar", "scenes": [
+        {"generate": "env1", "seeds": list(range(5))}], "runs": [{"planner": "gwac-exact"}]})
+    log = io.StringIO()
+    with runner.BenchmarkDB(tmp_path / "r.db") as db:
+        runner._dispatch(_FakeDistributed(), exp, db, exp.expand(), None, "tcp://fake:1", log,
+                         None, runner.BenchSummary(), make)
+    assert calls[0] == (5, "bar") and calls[-1] == "closed"
+    assert [c[0] for c in calls[1:-1]] == [1, 2, 3, 4, 5]
+    assert all(c[1].endswith(": ok") for c in calls[1:-1])
+    assert log.getvalue() == ""  # the bar replaces the per-run lines
+
+
 def test_rows_that_came_back_are_kept_when_the_experiment_is_stopped(tmp_path):
     from gwac.bench import runner
 
