@@ -147,8 +147,8 @@ def plot_success(res: BenchResults, *, by_kind: bool = True) -> Figure:
     """
     groups = _groups(res, by_kind)
     planners = res.planners
-    fig = Figure(figsize=(max(5.0, 0.9 * len(planners) * max(1, len(groups)) / 2 + 2.5), 4.0),
-                 dpi=_DPI, layout="constrained")
+    width = min(_MAX_WIDTH, max(5.0, (0.5 + 0.25 * len(groups)) * len(planners) + 2.5))
+    fig = Figure(figsize=(width, 4.0), dpi=_DPI, layout="constrained")
     ax = fig.add_subplot(1, 1, 1)
     w = 0.8 / len(groups)
     shades = np.linspace(1.0, 0.45, len(groups))
@@ -161,7 +161,9 @@ def plot_success(res: BenchResults, *, by_kind: bool = True) -> Figure:
                       alpha=float(shades[g]), edgecolor="black", linewidth=0.5,
                       label="all scenes" if kind is None else kind)
         for b, v, k in zip(bars, y, n, strict=True):
-            if k:
+            # with several bars per planner only those short of 100 % are labelled (the
+            # labels would run into each other)
+            if k and (len(groups) <= 2 or v < 1.0):
                 ax.text(b.get_x() + b.get_width() / 2, b.get_height() + 1.0,
                         f"{100 * v:.0f}", ha="center", va="bottom", fontsize=7)
     ax.set_xticks(range(len(planners)), planners, rotation=30 if len(planners) > 4 else 0,
@@ -170,8 +172,9 @@ def plot_success(res: BenchResults, *, by_kind: bool = True) -> Figure:
     ax.set_ylabel("solved / reached (% of runs)", fontsize=9)
     ax.grid(axis="y", alpha=0.3)
     if len(groups) > 1:
-        ax.legend(fontsize=8, loc="lower right", title="bars, left to right",
-                  title_fontsize=8)
+        ax.legend(fontsize=8, loc="lower center", bbox_to_anchor=(0.5, 1.0),
+                  ncols=len(groups), title="bars of each planner, left to right",
+                  title_fontsize=8, frameon=False)
     return fig
 
 
