@@ -177,6 +177,28 @@ def test_a_run_past_its_limit_is_stopped(monkeypatch):
     assert row["time"] >= 0.5
 
 
+TIMINGS = {"time", "wall_time", "memory", "plan_time", "convert_time"}
+
+
+def test_deterministic_rows_are_the_same_twice():
+    runs = [{"planner": "gwac-exact"}, {"planner": "gwac-ga", "seeds": [3]},
+            {"simulate": "gwac"}, {"simulate": "vo"}, {"simulate": "wait"},
+            {"simulate": "gwac", "planner": "gwac-ga", "seeds": [1]}]
+    for name in ("extremitypathfinder", "pyvisgraph"):
+        if skip_reason(_configs([{"planner": name}]).configs[0]) is None:
+            runs.append({"planner": name})
+    exp = experiment_from_dict({"experiment": "twice", "scenes": [
+        {"generate": "env1", "seeds": [2]}, {"generate": "env2", "seeds": [1]}], "runs": runs})
+    for run in exp.expand():
+        first, second = execute_run(run), execute_run(run)
+        assert first["status"] in ("ok", "reached", "timeout"), (run.id, first)
+        def drop(row):  # timings aside; NaN (undefined) compares equal to NaN here
+            return {k: ("nan" if isinstance(v, float) and math.isnan(v) else v)
+                    for k, v in row.items() if k not in TIMINGS}
+
+        assert drop(first) == drop(second), run.id
+
+
 def test_a_run_reports_its_peak_memory(monkeypatch):
     real = adapters_mod.ADAPTERS["gwac-exact"]
 
