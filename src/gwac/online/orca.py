@@ -208,11 +208,7 @@ class OrcaStrategy:
                                        if time_horizon_obst is None else time_horizon_obst)
         self.accelerate_hold = self.vo.accelerate_hold
         d = ctx.backoff
-        polys = getattr(getattr(ctx, "problem", None), "polygons", None)
-        if polys is None:
-            pk = ctx.static_packed
-            polys = [pk.V[pk.off[i]:pk.off[i + 1]] for i in range(pk.count)]
-        self._static = _shrunk(polys, d)
+        self._static = _shrunk(self.vo.static_polygons(), d)
         self._lo = np.array([p.min(axis=0) for p in self._static]).reshape(-1, 2)
         self._hi = np.array([p.max(axis=0) for p in self._static]).reshape(-1, 2)
         x0, y0, x1, y1 = ctx.world
@@ -460,17 +456,7 @@ class OrcaStrategy:
             extra.append(c + r * ring)
         if not extra:
             return None
-        from ..planning.exact import exact_plan
-
-        if self.vo.problem is not None:
-            polys = [*self.vo.problem.polygons, *extra]
-        else:
-            pk = self.ctx.static_packed
-            polys = [pk.V[pk.off[i]:pk.off[i + 1]] for i in range(pk.count)] + extra
-        _, nodes = exact_plan(polys, pos, goal, self.ctx.world)
-        if not nodes:
-            return None
-        return np.concatenate([*polys, [pos, goal]])[nodes]
+        return self.vo.plan_around(pos, goal, extra)
 
     def _fallback(self, t: float, pos: np.ndarray, target: np.ndarray, dist: float,
                   u: np.ndarray, known: list[Sensed]) -> tuple[np.ndarray, bool]:

@@ -385,15 +385,46 @@ class VOStrategy:
             res = self._planner.plan(pos, goal)
             ok = res.ok and len(res.path) >= 2
             return np.asarray(res.path, dtype=float) if ok else None
+        return self.plan_around(pos, goal, [])
+
+    def static_polygons(self) -> list[np.ndarray]:
+        """The enlarged static obstacles as vertex arrays: the problem's polygons, or those
+        of the context's packed obstacles when there is no problem.
+
+        Returns
+        -------
+        list of numpy.ndarray
+        """
+        if self.problem is not None:
+            return list(self.problem.polygons)
+        pk = self.ctx.static_packed
+        return [pk.V[pk.off[i]:pk.off[i + 1]] for i in range(pk.count)]
+
+    def plan_around(self, pos: np.ndarray, goal: np.ndarray,
+                    extra: list[np.ndarray]) -> np.ndarray | None:
+        """The exact shortest path from ``pos`` to ``goal`` around the static obstacles and
+        the polygons ``extra`` (:func:`gwac.planning.exact.exact_plan`), None when there is
+        none.
+
+        Parameters
+        ----------
+        pos, goal : numpy.ndarray, shape (2,)
+            The ends.
+        extra : list of numpy.ndarray
+            More obstacles (vertex arrays), e.g. obstacles standing still where they stand.
+
+        Returns
+        -------
+        numpy.ndarray or None
+            The path's points, ``pos`` first.
+        """
         from ..planning.exact import exact_plan
 
-        pk = self.ctx.static_packed
-        polys = [pk.V[pk.off[i]:pk.off[i + 1]] for i in range(pk.count)]
-        length, nodes = exact_plan(polys, pos, goal, self.ctx.world)
+        polys = [*self.static_polygons(), *extra]
+        _, nodes = exact_plan(polys, pos, goal, self.ctx.world)
         if not nodes:
             return None
-        pts = np.concatenate([pk.V, [pos, goal]]) if pk.count else np.asarray([pos, goal])
-        return pts[nodes]
+        return np.concatenate([*polys, [pos, goal]])[nodes]
 
     def _replan_around(self, t: float, pos: np.ndarray, goal: np.ndarray,
                        standing: list[Sensed]) -> np.ndarray | None:
@@ -411,18 +442,7 @@ class VOStrategy:
                 extra.append(vert + here)
         if not extra:
             return None
-        from ..planning.exact import exact_plan
-
-        if self.problem is not None:
-            polys = [*self.problem.polygons, *extra]
-        else:
-            pk = self.ctx.static_packed
-            polys = [pk.V[pk.off[i]:pk.off[i + 1]] for i in range(pk.count)] + extra
-        length, nodes = exact_plan(polys, pos, goal, self.ctx.world)
-        if not nodes:
-            return None
-        pts = np.concatenate([*polys, [pos, goal]])
-        return pts[nodes]
+        return self.plan_around(pos, goal, extra)
 
     def _static_free(self, P: np.ndarray, Q: np.ndarray) -> np.ndarray:
         ok = in_world(Q, self.ctx.world, self.ctx.tol)
