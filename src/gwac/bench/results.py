@@ -35,7 +35,8 @@ import csv
 import math
 import sqlite3
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -91,21 +92,29 @@ class BenchResults:
     rows: list[dict[str, Any]]
     metrics: list[str]
     source: str = ""
-    _planners: list[str] = field(default_factory=list, repr=False)
 
-    @property
+    @cached_property
     def planners(self) -> list[str]:
         """The planners' and strategies' names: the static planners, then the on-line
         runs (``simulate-*``), each in the order of their first row."""
-        if not self._planners:
-            seen = list(dict.fromkeys(r["planner"] for r in self.rows))
-            self._planners = sorted(seen, key=lambda n: n.startswith("simulate-"))
-        return self._planners
+        seen = list(dict.fromkeys(r["planner"] for r in self.rows))
+        return sorted(seen, key=lambda n: n.startswith("simulate-"))
 
-    @property
+    @cached_property
     def kinds(self) -> list[str]:
         """The scene kinds (``env1``, ``env2``, ``file``, ...), in the order first seen."""
         return list(dict.fromkeys(r["scene_kind"] for r in self.rows))
+
+    @cached_property
+    def _by(self) -> dict[tuple[str | None, str | None], list[dict[str, Any]]]:
+        """The rows by (planner, kind), None standing for all: one pass over the rows, so
+        that the tables and figures do not scan them once per planner, kind and metric."""
+        out: dict[tuple[str | None, str | None], list[dict[str, Any]]] = {}
+        for r in self.rows:
+            for key in ((None, None), (r["planner"], None), (None, r["scene_kind"]),
+                        (r["planner"], r["scene_kind"])):
+                out.setdefault(key, []).append(r)
+        return out
 
     def select(self, planner: str | None = None, kind: str | None = None
                ) -> list[dict[str, Any]]:
@@ -122,8 +131,7 @@ class BenchResults:
         -------
         list of dict
         """
-        return [r for r in self.rows if (planner is None or r["planner"] == planner)
-                and (kind is None or r["scene_kind"] == kind)]
+        return list(self._by.get((planner, kind), ()))
 
     def values(self, metric: str, planner: str | None = None,
                kind: str | None = None) -> np.ndarray:
