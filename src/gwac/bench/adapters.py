@@ -70,8 +70,11 @@ NAN = float("nan")
 #: The strategies that :func:`simulate_strategy` drives (:func:`gwac.online.simulate`).
 ONLINE_STRATEGIES = ("gwac", "vo", "gwac-steer", "orca", "wait")
 
+#: gwac's own global planners.
+_GWAC_GLOBAL = ("gwac-exact", "gwac-ga")
+
 #: The global planners an on-line run may follow here (a peer when it is installed).
-_GLOBAL = ("gwac-exact", "gwac-ga", *PEERS)
+_GLOBAL = (*_GWAC_GLOBAL, *PEERS)
 
 #: The share of an on-line run's limit that an OMPL global planner gets (less the set-up):
 #: the simulation and its audit need the rest.
@@ -131,21 +134,23 @@ def _run_peer(problem: Problem, config, seed: int | None, time_limit_s: float,
     return row, result
 
 
-def _global(scn: Scenario, config, seed: int | None, time_limit_s: float, started: float):
-    """The global plan of an on-line run (None when a peer has no valid path), the exact
-    one (the same object for gwac-exact) and the global planner's static row."""
-    problem = prepare(scn)
+def _global(problem: Problem, config, seed: int | None, time_limit_s: float,
+            started: float) -> tuple[PlanResult | None, float, dict[str, Any] | None]:
+    """The global plan of an on-line run, the scene's exact optimum, and the global
+    planner's static row when it has no (valid) path (None when it has one)."""
     exact = plan(problem, "exact")
     optimum = _optimum(exact)
-    if config.planner == "gwac-exact":
-        return exact, exact, _static_row(exact, optimum)
-    if config.planner == "gwac-ga":
-        glob = plan(problem, "ga", seed=seed, ga=config.ga)
-        return glob, exact, _static_row(glob, optimum)
+    if config.planner in _GWAC_GLOBAL:
+        if config.planner == "gwac-exact":
+            glob = exact
+        else:
+            glob = plan(problem, "ga", seed=seed, ga=config.ga)
+        failed = None if glob.status == PlanStatus.OK else _static_row(glob, optimum)
+        return glob, optimum, failed
     row, glob = _run_peer(problem, config, seed, time_limit_s, started,
                           ONLINE_BUDGET_FRACTION)
     row["length_ratio"] = _ratio(row["path_length"], optimum)
-    return glob, exact, row
+    return glob, optimum, row if glob is None else None
 
 
 def _at_top_speed(scn: Scenario) -> Scenario:
@@ -272,12 +277,12 @@ def simulate_strategy(scn: Scenario, config, seed: int | None,
         scn = scn.model_copy(update={"planner": scn.planner.model_copy(
             update={"dynamic": config.dynamic})})
     started = time.perf_counter()
-    glob, exact, static = _global(scn, config, seed, time_limit_s, started)
-    optimum = _optimum(exact)
-    if glob is None or glob.status != PlanStatus.OK:
-        static.update(plan_time=static["time"], time=0.0)
-        return static
-    run = simulate(scn, plan=glob, strategy=config.strategy)
+    problem = prepare(scn)
+    glob, optimum, failed = _global(problem, config, seed, time_limit_s, started)
+    if failed is not None:
+        failed.update(plan_time=failed["time"], time=0.0)
+        return failed
+    run = simulate(problem, plan=glob, strategy=config.strategy)
     kinds = [e["kind"] for e in run.events]
     arrival = float(run.arrival_time_s) if run.arrival_time_s is not None else NAN
     bound = float(time_optimal_arrival(_at_top_speed(scn), glob.path))
