@@ -182,8 +182,7 @@ def plan_exact(scn: Scenario, config, seed: int | None, time_limit_s: float) -> 
         The metrics of the module docstring.
     """
     result = plan(scn, "exact")
-    return _static_row(result, float(result.length) if result.status == PlanStatus.OK
-                       else NAN)
+    return _static_row(result, _optimum(result))
 
 
 def plan_ga(scn: Scenario, config, seed: int | None, time_limit_s: float) -> dict[str, Any]:
