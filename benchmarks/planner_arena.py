@@ -14,7 +14,9 @@ plannerarena needs numpy >= 2 and polars, which the ``peers`` extra's extremityp
     python3 -m venv /tmp/arena && /tmp/arena/bin/pip install plannerarena
     /tmp/arena/bin/python benchmarks/planner_arena.py results.db --out /tmp/arena-plots
 
-(gwac need not be installed there: the script imports only plannerarena.)
+(gwac need not be installed there: the script imports only plannerarena.) The interactive
+app itself (served, driven in headless chromium, screenshots) is checked by
+``benchmarks/planner_arena_app.py``.
 """
 
 from __future__ import annotations
