@@ -210,4 +210,6 @@ def test_schema_lists_every_field_with_defaults():
     assert set(ga) == set(GAConfig.model_fields)
     assert ga["population"]["default"] == 30
     dyn = schema["$defs"]["DynamicConfig"]["properties"]
-    assert set(dyn) == {"trap_wait", "sensing_period", "speed_step", "timeout_s"}
+    assert set(dyn) == {"trap_wait", "sensing_period", "speed_step", "timeout_s", "crowd"}
+    assert dyn["crowd"]["default"] == 10
+    assert {"type": "integer", "minimum": 1} in dyn["crowd"]["anyOf"]

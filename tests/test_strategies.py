@@ -99,7 +99,10 @@ def test_gwac_steer_in_real_crowds_reaches_without_an_avoidable_violation(name):
     assert run.status is RunStatus.REACHED
     assert not run.audit.avoidable, run.audit.avoidable
     straight = np.hypot(*(np.asarray(scn.robot.goal) - scn.robot.start)) / scn.robot.speed
-    w = gwac.simulate(scn, method="exact")
+    d = scn.model_dump()
+    d["planner"]["dynamic"]["crowd"] = "never"  # the paper's rules alone
+    w = gwac.simulate(gwac.scenario_from_dict(d), method="exact")
+    assert not any(e["kind"] == EventKind.CROWD for e in w.events)
     assert run.arrival_time_s < w.arrival_time_s  # faster than the paper's rules here
     assert run.arrival_time_s < 2.0 * straight
 
@@ -118,3 +121,107 @@ def test_the_command_line_offers_every_named_strategy():
     simulate = sub.choices["simulate"]
     strategy = next(a for a in simulate._actions if a.dest == "strategy")
     assert tuple(strategy.choices) == tuple(STRATEGIES)
+
+
+# -- gwac in a crowd: W/A C below planner.dynamic.crowd moving obstacles in range, steering above
+
+def _crowd_scene(crowd=..., people=12):
+    """The robot crosses a 20 x 12 m room from left to right while ``people`` walk down
+    across its way, side by side in a loose row."""
+    dyn = [{"shape": [[-0.25, -0.25], [0.25, -0.25], [0.25, 0.25], [-0.25, 0.25]],
+            "start": [7.0 + 0.5 * k, 11.0 - 0.4 * (k % 3)],
+            "legs": [{"velocity": [0.0, -0.8 - 0.05 * (k % 4)], "duration": 30.0}]}
+           for k in range(people)]
+    d = {"version": 1, "world": [0, 0, 20, 12], "margin": 0.3, "enlarge": "offset",
+         "robot": {"start": [1.0, 6.0], "goal": [19.0, 6.0], "speed": 1.0, "max_speed": 2.0,
+                   "sensor_range": 6.0},
+         "static_obstacles": [], "dynamic_obstacles": dyn,
+         "planner": {"method": "exact", "dynamic": {"timeout_s": 120.0}}}
+    if crowd is not ...:
+        d["planner"]["dynamic"]["crowd"] = crowd
+    return gwac.scenario_from_dict(d)
+
+
+def _crowd_events(run):
+    return [e for e in run.events if e["kind"] == EventKind.CROWD]
+
+
+@pytest.mark.parametrize("name", ["false-reached.json", "crowd-contact.json"])
+def test_gwac_steers_in_real_crowds_and_the_audit_finds_no_avoidable_violation(name):
+    scn = gwac.load_scenario(DATA / name)
+    assert scn.planner.dynamic.crowd == 10
+    run = gwac.simulate(scn, method="exact")
+    assert run.strategy == "gwac"
+    ev = _crowd_events(run)
+    assert ev and ev[0]["steering"] is True and ev[0]["sensed"] >= 10
+    # on and off alternate; off when fewer are in range
+    assert [e["steering"] for e in ev] == [k % 2 == 0 for k in range(len(ev))]
+    assert all(e["sensed"] < 10 for e in ev if not e["steering"])
+    assert run.status is RunStatus.REACHED
+    assert np.allclose(run.trajectory[-1, 1:], scn.robot.goal)
+    assert run.audit.ok, run.audit.violations
+
+
+def test_with_foresight_gwac_does_not_run_ahead_of_a_row_of_people_to_the_wall():
+    # a row walking down across the robot's way: steering on the 3 s horizon alone, the robot
+    # runs ahead of it down towards the bottom wall, where the row catches it; with 6 s of
+    # foresight it stays clear (the W/A C rules alone wait for the row to pass)
+    scn = _crowd_scene()
+    ctx = gwac.online.DynamicContext.from_problem(scn)
+    run = gwac.simulate(scn, strategy=GwacStrategy(ctx, foresight=6.0))
+    ev = _crowd_events(run)
+    assert ev and ev[0]["steering"] is True and ev[-1]["steering"] is False
+    assert run.status is RunStatus.REACHED
+    assert np.allclose(run.trajectory[-1, 1:], scn.robot.goal)
+    assert run.audit.ok, run.audit.violations
+    assert run.trajectory[:, 2].min() > 3.0
+    assert gwac.simulate(_crowd_scene("never")).audit.ok
+
+
+def test_below_the_crowd_threshold_gwac_is_the_paper_rules():
+    never = gwac.simulate(_crowd_scene("never"))
+    above = gwac.simulate(_crowd_scene(13))  # more than there are people
+    assert not _crowd_events(never) and not _crowd_events(above)
+    np.testing.assert_array_equal(never.trajectory, above.trajectory)
+    assert never.events == above.events
+    steered = gwac.simulate(_crowd_scene())
+    assert not np.array_equal(steered.trajectory, never.trajectory)
+
+
+@pytest.mark.parametrize("name", ["fig5", "env1"])
+def test_the_paper_scenes_never_steer(name):
+    scn = gwac.load_scenario(name)
+    assert len(scn.dynamic_obstacles) < scn.planner.dynamic.crowd
+    run = gwac.simulate(scn, method="exact")
+    d = scn.model_dump()
+    d["planner"]["dynamic"]["crowd"] = "never"
+    w = gwac.simulate(gwac.scenario_from_dict(d), method="exact")
+    assert not _crowd_events(run)
+    np.testing.assert_array_equal(run.trajectory, w.trajectory)
+
+
+def test_the_crowd_threshold_is_checked_at_the_file_boundary():
+    for bad in [0, "often", 2.5, True, None]:
+        with pytest.raises(gwac.ScenarioError, match=r"planner\.dynamic\.crowd") as e:
+            _crowd_scene(bad)
+        assert str(e.value).endswith(f"must be an integer >= 1 or never, got {bad!r}")
+        assert "\n" not in str(e.value)
+
+
+def test_a_strategy_made_with_its_own_threshold():
+    ctx = gwac.online.DynamicContext.from_problem(_crowd_scene())
+    assert GwacStrategy(ctx).crowd == 10
+    assert GwacStrategy(ctx, crowd=None).crowd is None
+    s = GwacStrategy(ctx, crowd=3)
+    scn = _crowd_scene()
+    from gwac.online.route import Route, Sensed
+
+    known = [Sensed(k, 0.0, np.asarray(o.start, float), np.asarray(o.legs[0].velocity, float),
+                    np.asarray(o.shape, float)) for k, o in enumerate(scn.dynamic_obstacles)]
+    pos = np.array([4.0, 6.0])
+    inside = sum(np.hypot(*(np.asarray(o.start) - pos)) <= 6.0 for o in scn.dynamic_obstacles)
+    assert 3 <= inside < len(known)
+    assert s.in_range(0.0, pos, known) == inside
+    d = s.decide(0.0, Route([pos, scn.robot.goal]), known)
+    assert d.steering and d.events[0] == {"kind": EventKind.CROWD, "steering": True,
+                                          "sensed": inside}

@@ -241,10 +241,10 @@ H = 3.0
 SAMPLES = 1200
 
 
-def _brute_free(pos, vel, obs, polys, grow):
-    """Sampled in time: moving at ``vel`` for ``H`` s, the robot stays out of every polygon
-    (grown by ``grow``; negative: shrunk) at every sample."""
-    tau = np.linspace(0.0, H, SAMPLES)
+def _brute_free(pos, vel, obs, polys, grow, horizon=H):
+    """Sampled in time: moving at ``vel`` for ``horizon`` s, the robot stays out of every
+    polygon (grown by ``grow``; negative: shrunk) at every sample."""
+    tau = np.linspace(0.0, horizon, SAMPLES)
     free = np.ones(len(vel), dtype=bool)
     for ob, poly in zip(obs, polys, strict=True):
         g = poly.buffer(grow, join_style="mitre") if grow else poly
@@ -294,3 +294,93 @@ def test_chosen_velocity_is_free_when_some_is(obs, heading, mode):
         free_exact = vo.last["free"]
         best = np.max(np.minimum(cands[free_exact] @ u, scn.robot.speed))
         assert min(v @ u, scn.robot.speed) == pytest.approx(best, abs=1e-9)
+
+
+# -- the crowd steering's options: the clearance evade and foresight ------------------------
+
+@settings(max_examples=40, deadline=None)
+@given(x=st.floats(-4, 4), y=st.floats(-4, 4), vx=st.floats(-2, 2), vy=st.floats(-2, 2),
+       rx=st.floats(-2, 2), ry=st.floats(-2, 2), size=st.floats(0.3, 1.5),
+       mode=st.sampled_from(["bbox", "offset"]))
+def test_gaps_are_the_signed_distance_to_the_enlarged_hull(x, y, vx, vy, rx, ry, size, mode):
+    shape = (np.array(SQ) * size).tolist()
+    scn = scene([mover([50 + x, 50 + y], [vx, vy], shape=shape)], start=(50, 50),
+                margin=0.4, enlarge=mode)
+    vo = VOStrategy(DynamicContext.from_problem(scn))
+    ob = Sensed(0, 0.0, np.array([50 + x, 50 + y]), np.array([vx, vy]), np.asarray(shape, float))
+    T = scn.planner.dynamic.sensing_period
+    g = vo.gaps(0.0, [50.0, 50.0], [[rx, ry]], [ob], horizon=T)[0]
+    # after one period, independently: the robot and the obstacle where they are then
+    hull = shapely.Polygon(enlarge_polygon(ob.shape, scn.margin, mode)).convex_hull
+    rel = shapely.Point(np.array([50.0 + rx * T, 50.0 + ry * T]) - (ob.q + ob.v * T))
+    if hull.contains(rel):
+        assert g < 0 and g == pytest.approx(-hull.exterior.distance(rel), abs=1e-9)
+    elif math.isinf(g):  # too far to come near within the horizon: out of the hull
+        assert hull.distance(rel) > 0
+    elif hull.distance(rel) > 1e-9:
+        assert 0 < g <= hull.distance(rel) + 1e-9  # a side's line is never further away
+
+
+def _closing_ring(n=10, radius=2.0, speed=1.2):
+    ang = 2 * np.pi * (np.arange(n) + 0.5) / n
+    return [mover([50 + radius * math.cos(a), 50 + radius * math.sin(a)],
+                  [-speed * math.cos(a), -speed * math.sin(a)], shape=(np.array(SQ) * 0.3).tolist())
+            for a in ang]
+
+
+@pytest.mark.parametrize("n", [10, 14])
+def test_the_clearance_evade_takes_the_move_least_deep_in_the_margins(n):
+    # people closing in from all round: no velocity is free for 3 s
+    scn = scene(_closing_ring(n), start=(50, 50), goal=(90, 50), margin=0.3, enlarge="offset")
+    known = _sensed(scn)
+    route = Route([[50, 50], [90, 50]])
+    late = VOStrategy(DynamicContext.from_problem(scn))
+    clear = VOStrategy(DynamicContext.from_problem(scn), evade="clearance")
+    a, b = late.decide(0.0, route, known), clear.decide(0.0, route, known)
+    assert a.kind == b.kind == "evade"
+    V, ok = clear.last["velocities"], clear.last["static_ok"]
+    deep = np.round(np.minimum(clear.gaps(0.0, [50, 50], V, known), 0.0), 3)
+    assert deep[clear.last["chosen"]] == deep[ok].max()
+    assert deep[late.last["chosen"]] < deep[clear.last["chosen"]]  # it stands; this escapes
+
+
+def _row(people=12):
+    # a row of people walking down across the robot's way, in a room 20 x 12 m
+    return [mover([7.0 + 0.5 * k, 11.0 - 0.4 * (k % 3)], [0.0, -0.8 - 0.05 * (k % 4)],
+                  duration=30.0, shape=(np.array(SQ) * 0.25).tolist()) for k in range(people)]
+
+
+def test_foresight_keeps_the_robot_from_running_ahead_of_a_row_towards_the_wall():
+    scn = scene(_row(), world=(0, 0, 20, 12), start=(1, 6), goal=(19, 6), margin=0.3,
+                enlarge="offset", max_speed=2.0)
+    ctx = DynamicContext.from_problem(scn)
+    run = simulate(scn, method="exact", strategy=VOStrategy(ctx, foresight=6.0))
+    assert run.status == "reached" and np.allclose(run.trajectory[-1, 1:], scn.robot.goal)
+    assert run.audit.ok, run.audit.violations
+    # it never went near the bottom wall, where the row ends
+    assert run.trajectory[:, 2].min() > 3.0
+
+
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(obs=st.lists(obstacle, min_size=1, max_size=6), heading=st.floats(0, 2 * math.pi))
+def test_with_foresight_the_choice_is_free_that_long_when_a_free_one_is(obs, heading):
+    pos = np.array([50.0, 50.0])
+    target = pos + 30.0 * np.array([math.cos(heading), math.sin(heading)])
+    dyn = [mover([50 + x, 50 + y], [vx, vy], shape=(np.array(SQ) * s).tolist())
+           for x, y, vx, vy, s in obs]
+    scn = scene(dyn, start=pos.tolist(), goal=target.tolist(), margin=0.4)
+    F = 6.0
+    vo = VOStrategy(DynamicContext.from_problem(scn), foresight=F)
+    known = [Sensed(k, 0.0, np.array([50 + x, 50 + y]), np.array([vx, vy]),
+                    np.asarray(dyn[k]["shape"], float)) for k, (x, y, vx, vy, _) in enumerate(obs)]
+    d = vo.decide(0.0, Route([pos, target]), known)
+    (_, t0), (s1, t1) = d.knots[0], d.knots[1]
+    v = (d.route.point_at(s1) - pos) / (t1 - t0)
+    polys = [shapely.Polygon(enlarge_polygon(ob.shape, scn.margin, "bbox")).convex_hull
+             for ob in known]
+    free = vo.last["free"]
+    cands = vo.last["velocities"]
+    step = (scn.robot.max_speed + 2.5 * math.sqrt(2)) * F / (SAMPLES - 1)
+    long_free = free & _brute_free(pos, cands, known, polys, 0.5 * step + 1e-9, F)
+    if long_free.any():
+        assert _brute_free(pos, v[None, :], known, polys, -1e-7, F)[0], (v, d.kind)

@@ -37,6 +37,8 @@ class DynamicContext:
     static_packed: Any
     static_nodes: np.ndarray
     horizon: float = FOREVER
+    sensor_range: float = FOREVER
+    crowd: int | None = None
     backoff: float = 1e-3
     hulls: dict = field(default_factory=dict)
     problem: Any = field(default=None, repr=False)
@@ -71,7 +73,8 @@ class DynamicContext:
             speed_step=float(dyn.speed_step), trap_wait=float(dyn.trap_wait),
             period=float(dyn.sensing_period), static_packed=packed,
             static_nodes=np.ascontiguousarray(nodes), backoff=max(1e-6, 1e-5 * size),
-            problem=problem,
+            problem=problem, sensor_range=float(scn.robot.sensor_range),
+            crowd=None if dyn.crowd == "never" else int(dyn.crowd),
         )
         # warm the hull cache (pure geometry of each shape; used once the shape is sensed)
         for k, ob in enumerate(scn.dynamic_obstacles):

@@ -43,6 +43,9 @@ class Decision:
     around_standing : bool
         True for the answer to an obstacle standing on the path with no local detour: a new
         global path round the standing obstacles, or standing until there is one.
+    steering : bool
+        True for a ``gwac`` decision taken by its crowd steering (see
+        :class:`gwac.online.strategy.GwacStrategy`).
     """
 
     kind: DecisionKind
@@ -57,12 +60,14 @@ class Decision:
     standing: bool = False
     wait_at: np.ndarray | None = None
     around_standing: bool = False
+    steering: bool = False
 
     def signature(self) -> tuple:
         """What identifies the decision for the event log (a repeat is not logged again)."""
         w = None if self.wait_at is None else tuple(np.round(self.wait_at, 6))
         return (self.kind, self.obstacle, round(self.speed, 6), w,
-                tuple(np.round(self.route.points[-min(3, len(self.route.points)):], 6).ravel()))
+                tuple(np.round(self.route.points[-min(3, len(self.route.points)):], 6).ravel()),
+                self.steering)
 
 
 def _pt(p) -> list[float]:

@@ -42,5 +42,6 @@ class EventKind(StrEnum):
     REPLAN = "replan"  #: a new global path around obstacles standing on the old one
     EVADE = "evade"  #: no safe action existed: the move that keeps the greatest clearance
     CRUISE = "cruise"  #: back to cruise speed on the route
+    CROWD = "crowd"  #: ``gwac`` starts (``steering``) or stops steering through a crowd
     BLOCKED = "blocked"
     REACHED = "reached"

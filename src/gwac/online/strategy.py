@@ -28,11 +28,13 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Protocol, runtime_checkable
 
+import numpy as np
+
 from ..errors import OptionError
 from .context import DynamicContext
 from .decide import decide
 from .decision import Decision
-from .kinds import DecisionKind
+from .kinds import DecisionKind, EventKind
 from .route import Route, Sensed
 
 __all__ = ["Strategy", "GwacStrategy", "SteerStrategy", "STRATEGIES", "make_strategy"]
@@ -71,21 +73,80 @@ class Strategy(Protocol):
 
 
 class GwacStrategy:
-    """The paper's W/A C on-line phase (:func:`gwac.online.decide`).
+    """The paper's W/A C on-line phase (:func:`gwac.online.decide`), steering through crowds.
+
+    While fewer than ``crowd`` moving obstacles are within the robot's sensor range (their
+    predicted reference points), every decision is the paper's W/A C one. The paper's rules
+    reason about one conflicting obstacle at a time (and one more threatening the waiting
+    place); in a crowd -- ``crowd`` or more of them in range, 10 by default
+    (``planner.dynamic.crowd``) -- the robot steers instead, one sensing period at a time, with
+    the ``vo`` strategy's velocity choice (:class:`gwac.online.vo.VOStrategy`) along the same
+    global path, but with its ``evade="clearance"`` rule when no velocity is free: the move
+    that goes least deep into the obstacles' margins over the next 1.5 s. A ``crowd`` event
+    is logged when it starts steering (``steering: true``, with the number ``sensed`` in
+    range) and when it goes back to W/A C. The paper's scenes have at most 8 moving
+    obstacles, so they never steer.
 
     Parameters
     ----------
     ctx : DynamicContext
-        The run's fixed context.
+        The run's fixed context (``ctx.crowd``: the threshold, None for never).
+    crowd : int or None, optional
+        The threshold instead of ``ctx.crowd`` (None: never steer).
+    foresight : float, optional
+        Seconds the steering's free velocities should stay free for, when some do
+        (:class:`~gwac.online.vo.VOStrategy`'s ``foresight``; default none: the 3 s horizon
+        only). With 6 s the robot no longer runs ahead of a row of people towards a wall,
+        where they catch it; in the crowd benchmark it arrived later.
+
+    Examples
+    --------
+    >>> from gwac.scenario import load_scenario
+    >>> GwacStrategy(DynamicContext.from_problem(load_scenario("fig5"))).crowd
+    10
     """
 
     name = "gwac"
 
-    def __init__(self, ctx: DynamicContext):
+    def __init__(self, ctx: DynamicContext, crowd: int | None | str = "context",
+                 foresight: float | None = None):
         self.ctx = ctx
+        self.crowd = ctx.crowd if crowd == "context" else crowd
+        self.foresight = foresight
+        self._steer = None
+        self.steering = False
+
+    def in_range(self, t: float, pos, known: list[Sensed]) -> int:
+        """How many sensed obstacles are predicted within sensor range at ``t``.
+
+        Parameters
+        ----------
+        t : float
+            Current time, s.
+        pos : array_like, shape (2,)
+            The robot's position.
+        known : list of Sensed
+            The sensed obstacles.
+
+        Returns
+        -------
+        int
+        """
+        if not known:
+            return 0
+        _, q, u, ts, _ = self._steering()._arrays(known)
+        p = q + u * (t - ts)[:, None] - np.asarray(pos, dtype=float)
+        return int(np.count_nonzero(np.hypot(p[:, 0], p[:, 1]) <= self.ctx.sensor_range))
+
+    def _steering(self):
+        if self._steer is None:
+            from .vo import VOStrategy  # the crowd steering
+
+            self._steer = VOStrategy(self.ctx, evade="clearance", foresight=self.foresight)
+        return self._steer
 
     def decide(self, t: float, route: Route, known: list[Sensed]) -> Decision:
-        """One W/A C decision (see :class:`Strategy`).
+        """One W/A C decision, or one steering decision in a crowd (see :class:`Strategy`).
 
         Parameters
         ----------
@@ -100,7 +161,22 @@ class GwacStrategy:
         -------
         Decision
         """
-        return decide(self.ctx, t, route, known)
+        crowd = self.crowd
+        n = (self.in_range(t, route.points[0], known)
+             if crowd is not None and len(known) >= crowd else 0)
+        steer = crowd is not None and n >= crowd
+        if steer:
+            vo = self._steering()
+            if not self.steering:
+                vo.reset(t)  # nothing left from an earlier crowd
+            d = vo.decide(t, route, known)
+            d.steering = True
+        else:
+            d = decide(self.ctx, t, route, known)
+        if steer != self.steering:
+            d.events = [{"kind": EventKind.CROWD, "steering": steer, "sensed": n}, *d.events]
+            self.steering = steer
+        return d
 
 
 class SteerStrategy:

@@ -39,7 +39,11 @@ speed (a move that does not stop at the target gets no credit for passing it) --
 slower one on a tie (then the one nearest the last velocity, so that of two mirror images it
 keeps the side it took). When none is free it takes the one whose first predicted contact is
 latest (an ``evade`` decision); against an obstacle that already holds the robot, the
-candidate that leaves it soonest comes first.
+candidate that leaves it soonest comes first. With ``evade="clearance"`` (what the ``gwac``
+strategy steers with in a crowd) it takes instead the candidate that goes least deep into the
+obstacles' enlarged shapes over the next ``evade_horizon`` seconds (:meth:`VOStrategy.gaps`,
+sampled every sensing period); among those that stay out of them that long, the latest
+contact, then the most progress, as above.
 
 A move lasts one sensing period (``until = t + period``); a move straight at the target that
 gets there sooner ends at the target (at the goal, the run ends there). Standing still is a
@@ -120,6 +124,14 @@ class VOStrategy:
     accelerate_hold : float, optional
         Seconds a decision stays ``accelerate`` after the last move faster than cruise (so
         that a crowd's push and pull does not log an event every period; default 1).
+    evade : {"latest", "clearance"}, optional
+        Which candidate to take when none is free: the latest first contact (default, the
+        baseline's rule), or the one least deep in the enlarged shapes over ``evade_horizon``.
+    evade_horizon : float, optional
+        Seconds over which ``evade="clearance"`` compares the candidates (default 1.5).
+    foresight : float, optional
+        When given, seconds (longer than ``horizon``) that the free candidates are checked
+        for too; those that stay free that long are preferred, if any (default: none).
     problem : Problem, optional
         The run's prepared problem, for replanning; default ``ctx.problem`` when the context
         has it, else the static obstacles of ``ctx.static_packed``.
@@ -146,12 +158,17 @@ class VOStrategy:
 
     def __init__(self, ctx: DynamicContext, *, headings: int = 16, speeds: int = 9,
                  horizon: float = 3.0, stop_time: float | None = None, slack: float = 0.0,
-                 accelerate_hold: float = 1.0, problem: Any = None):
-        if headings < 1 or speeds < 1:
+                 accelerate_hold: float = 1.0, problem: Any = None, evade: str = "latest",
+                 evade_horizon: float = 1.5, foresight: float | None = None):
+        if headings < 1 or speeds < 1 or evade not in ("latest", "clearance"):
             from ..errors import OptionError
 
-            raise OptionError(f"vo needs at least one heading and one speed, got "
-                              f"headings={headings}, speeds={speeds}")
+            raise OptionError(f"vo needs at least one heading and one speed, and evade "
+                              f"'latest' or 'clearance', got headings={headings}, "
+                              f"speeds={speeds}, evade={evade!r}")
+        self.evade = evade
+        self.evade_horizon = float(evade_horizon)
+        self.foresight = None if foresight is None else float(foresight)
         self.ctx = ctx
         self.horizon = float(horizon)
         self.stop_time = float(ctx.period if stop_time is None else stop_time)
@@ -279,13 +296,14 @@ class VOStrategy:
         key = k[np.arange(n), j]
         return key, np.where(np.isfinite(key), idx[j], -1)
 
-    def _contacts(self, t: float, pos, velocities, known: list[Sensed], stand=None):
+    def _contacts(self, t: float, pos, velocities, known: list[Sensed], stand=None,
+                  horizon: float | None = None):
         """(n, M) contact keys of the candidates against the M obstacles within reach, and
         those obstacles' indices. ``stand`` (n,): seconds after which a candidate stops and
-        stands (default: it moves for the whole horizon)."""
+        stands (default: it moves for the whole horizon, ``self.horizon`` by default)."""
         pos = np.asarray(pos, dtype=float)
         V = np.asarray(velocities, dtype=float).reshape(-1, 2)
-        H = self.horizon
+        H = self.horizon if horizon is None else float(horizon)
         ts_c = np.full(len(V), H) if stand is None else np.minimum(np.asarray(stand, float), H)
         none = (np.full((len(V), 0), np.inf), np.zeros(0, dtype=np.int64))
         if not known:
@@ -351,6 +369,76 @@ class VOStrategy:
                 key = np.where(contact, lo + ts_c[ci], np.inf)
                 k[ci, mi] = np.minimum(k[ci, mi], key)
         return k, idx
+
+    def gaps(self, t: float, pos, velocities, known: list[Sensed], stand=None,
+             horizon: float | None = None) -> np.ndarray:
+        """How far each candidate keeps out of the sensed obstacles' enlarged shapes.
+
+        The robot moves at the candidate velocity (and stands after ``stand`` seconds), every
+        obstacle at its sensed velocity; at every sensing period up to ``horizon`` the
+        robot's *gap* to an obstacle is the largest of its signed distances to the lines of
+        the obstacle's enlarged convex shape (:meth:`DynamicContext.hull_hp`): positive
+        outside, and inside minus the distance to the nearest side. Vectorised over
+        candidates x instants x obstacles x sides.
+
+        Parameters
+        ----------
+        t : float
+            Current time, s.
+        pos : array_like, shape (2,)
+            The robot's position.
+        velocities : array_like, shape (n, 2)
+            The candidate velocities, m/s.
+        known : list of Sensed
+            The sensed obstacles.
+        stand : array_like, shape (n,), optional
+            Seconds after which each candidate stands (default: it moves throughout).
+        horizon : float, optional
+            Seconds (default ``evade_horizon``).
+
+        Returns
+        -------
+        numpy.ndarray, shape (n,)
+            The smallest gap of each candidate over the instants and obstacles, m (``inf``
+            when no obstacle can come near); negative: that deep in an enlarged shape.
+
+        Examples
+        --------
+        >>> from gwac.scenario import load_scenario
+        >>> from gwac.online.route import Sensed
+        >>> ctx = DynamicContext.from_problem(load_scenario("fig5"))
+        >>> vo = VOStrategy(ctx)
+        >>> square = np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
+        >>> ob = Sensed(99, 0.0, np.array([5.0, 0.0]), np.array([-1.0, 0.0]), square)
+        >>> g = vo.gaps(0.0, [0.0, 0.0], [[0.0, 0.0], [-2.0, 0.0]], [ob], horizon=2.0)
+        >>> np.round(g, 3)  # fig5's margin is 0: standing, 2 m left at 2 s; fleeing, 4.1 at 0.1 s
+        array([2. , 4.1])
+        """
+        H = self.evade_horizon if horizon is None else float(horizon)
+        V = np.asarray(velocities, dtype=float).reshape(-1, 2)
+        pos = np.asarray(pos, dtype=float)
+        steps = max(1, int(math.ceil(H / self.ctx.period - 1e-9)))
+        taus = np.minimum(np.arange(1, steps + 1) * self.ctx.period, H)      # (S,)
+        if not known:
+            return np.full(len(V), np.inf)
+        _, q, u, ts, rows = self._arrays(known)
+        r0 = pos[None, :] - (q + u * (t - ts)[:, None])                      # (M, 2)
+        reach = (self.ctx.max_speed + np.hypot(u[:, 0], u[:, 1])) * H + self._R[rows]
+        near = np.flatnonzero(np.hypot(r0[:, 0], r0[:, 1]) <= reach)
+        if not len(near):
+            return np.full(len(V), np.inf)
+        r0, u, rows = r0[near], u[near], rows[near]
+        N = self._N[:, rows]                                                 # (E, M, 2)
+        real = np.abs(N).sum(axis=2) > 0
+        A = np.where(real, N[..., 0] * r0[:, 0] + N[..., 1] * r0[:, 1] - self._C[:, rows],
+                     -np.inf)                                                # (E, M)
+        NU = N[..., 0] * u[:, 0] + N[..., 1] * u[:, 1]                       # (E, M)
+        move = taus[None, :] if stand is None else np.minimum(
+            taus[None, :], np.asarray(stand, dtype=float)[:, None])          # (n, S)
+        D = V[:, None, :] * move[..., None]                                  # (n, S, 2)
+        g = (A.T[None, None] + np.einsum("emk,nsk->nsme", N, D)
+             - taus[None, :, None, None] * NU.T[None, None])                 # (n, S, M, E)
+        return g.max(axis=3).min(axis=(1, 2))
 
     def _clip(self, rows, slack, r, w, span):
         """Cyrus-Beck clip of P relative segments ``r + w tau``, ``tau`` in ``[0, span]``,
@@ -452,6 +540,58 @@ class VOStrategy:
         return ok
 
     # -- the decision -------------------------------------------------------------------
+    def _standing(self, pos: np.ndarray, V: np.ndarray, target: np.ndarray, dist: float,
+                  H: float) -> tuple[np.ndarray, np.ndarray]:
+        """(static_ok, stand) of the candidates over ``H`` seconds: whether the first period
+        plus the stopping stretch is free of the static obstacles and in the world, and when
+        each candidate stands (its straight move meets a static obstacle or the border at
+        the next fraction of ``H``; ``H``: it moves throughout)."""
+        sp = self._cand_speed
+        aim = self._cand_heading == 0
+        t_check = self.ctx.period + self.stop_time
+        levels = np.unique(np.clip([t_check, 0.25 * H, 0.5 * H, 0.75 * H, H], t_check, None))
+        reach = sp[None, :] * levels[:, None]                  # (levels, n)
+        ends = pos + V[None, :, :] * levels[:, None, None]
+        clip = aim[None, :] & (reach >= dist)
+        ends[clip] = target
+        ok = self._static_free(np.broadcast_to(pos, ends.shape).reshape(-1, 2),
+                               ends.reshape(-1, 2)).reshape(len(levels), len(V))
+        ok[:, 0] = True
+        ok = np.logical_and.accumulate(ok, axis=0)             # free up to each level
+        stand = np.where(ok.any(axis=0), levels[np.maximum(ok.sum(axis=0) - 1, 0)], 0.0)
+        stand[aim & (sp * H >= dist)] = H
+        stand[ok[-1]] = H
+        stand[0] = H
+        return ok[0], stand
+
+    def _foreseen(self, t: float, pos: np.ndarray, V: np.ndarray, known: list[Sensed],
+                  target: np.ndarray, dist: float, ranked: np.ndarray, best: int) -> int:
+        """The first of the free candidates ``ranked`` (best first) that stays free for
+        ``foresight`` seconds too, checked a few at a time in that order; ``best`` when none
+        does."""
+        F = self.foresight
+        _, stand = self._standing(pos, V, target, dist, F)
+        for lo in range(0, len(ranked), 8):
+            chunk = ranked[lo:lo + 8]
+            k, _ = self._contacts(t, pos, V[chunk], known, stand[chunk], F)
+            far = np.flatnonzero(np.isinf(k).all(axis=1))
+            if len(far):
+                return int(chunk[far[0]])
+        return best
+
+    def reset(self, t: float) -> None:
+        """Forget what earlier decisions left (the run starts, or steering starts again).
+
+        Parameters
+        ----------
+        t : float
+            Current time, s.
+        """
+        self._state, self._fast_until, self._v_last = None, -math.inf, np.zeros(2)
+        self._replanned = None
+        self._stuck_since = None
+        self._best_left, self._best_t = math.inf, t
+
     def decide(self, t: float, route: Route, known: list[Sensed]) -> Decision:
         """One velocity-obstacle decision (see :class:`~gwac.online.strategy.Strategy`).
 
@@ -473,10 +613,7 @@ class VOStrategy:
         ctx = self.ctx
         T = ctx.period
         if t <= 0.0:
-            self._state, self._fast_until, self._v_last = None, -math.inf, np.zeros(2)
-            self._replanned = None
-            self._stuck_since = None
-            self._best_left, self._best_t = math.inf, t
+            self.reset(t)
         pos = route.points[0]
         events: list[dict] = []
         if len(route.points) < 2:  # at the goal
@@ -494,22 +631,7 @@ class VOStrategy:
         # candidate moves on until its straight move would meet a static obstacle or the
         # world's border (checked at a few fractions of the horizon) and stands there. Moves
         # straight at the target are checked up to it (then they go on along the route).
-        H = self.horizon
-        t_check = T + self.stop_time
-        levels = np.unique(np.clip([t_check, 0.25 * H, 0.5 * H, 0.75 * H, H], t_check, None))
-        reach = sp[None, :] * levels[:, None]                  # (levels, n)
-        ends = pos + V[None, :, :] * levels[:, None, None]
-        clip = aim[None, :] & (reach >= dist)
-        ends[clip] = target
-        ok = self._static_free(np.broadcast_to(pos, ends.shape).reshape(-1, 2),
-                               ends.reshape(-1, 2)).reshape(len(levels), len(V))
-        ok[:, 0] = True
-        ok = np.logical_and.accumulate(ok, axis=0)             # free up to each level
-        static_ok = ok[0]
-        stand = np.where(ok.any(axis=0), levels[np.maximum(ok.sum(axis=0) - 1, 0)], 0.0)
-        stand[aim & (sp * H >= dist)] = H
-        stand[ok[-1]] = H
-        stand[0] = H
+        static_ok, stand = self._standing(pos, V, target, dist, self.horizon)
         k, idx = self._contacts(t, pos, V, known, stand)
         if k.shape[1]:
             jf = np.argmin(k, axis=1)
@@ -527,12 +649,20 @@ class VOStrategy:
         # without a free one: the latest first contact, counted in whole sensing periods (a
         # contact k periods ahead leaves k periods to act; within that, progress decides)
         late = np.zeros(len(cand)) if some_free else key[cand]
-        # best: latest contact (all inf when free), most progress, slowest, then the nearest
-        # to the last velocity (of two mirror images about the target direction, keep the
-        # side taken: no zigzag), then the first heading
+        # evade="clearance": before that, the least deep in the enlarged shapes over
+        # evade_horizon (0 for all those that stay out that long), to the millimetre
+        deep = np.zeros(len(cand))
+        if not some_free and self.evade == "clearance":
+            deep = np.round(np.minimum(self.gaps(t, pos, V[cand], known, stand[cand]), 0.0), 3)
+        # best: least deep, latest contact (all inf when free), most progress, slowest, then
+        # the nearest to the last velocity (of two mirror images about the target direction,
+        # keep the side taken: no zigzag), then the first heading
         dev = np.round(np.hypot(*(V[cand] - self._v_last).T), 9)
-        order = np.lexsort((self._cand_heading[cand], dev, sp[cand], -progress[cand], -late))
+        order = np.lexsort((self._cand_heading[cand], dev, sp[cand], -progress[cand], -late,
+                            -deep))
         i = int(cand[order[0]])
+        if some_free and self.foresight:
+            i = self._foreseen(t, pos, V, known, target, dist, cand[order], i)
         self._v_last = V[i].copy()
         # the preferred velocity (straight at the target at cruise) and what blocks it
         meets = [int(idx[m]) for m in np.argsort(k[self._pref], kind="stable")

@@ -89,6 +89,14 @@ class DynamicConfig(BaseModel):
     sensing_period: Annotated[float, Field(gt=0.0)] = 0.1
     speed_step: Annotated[float, Field(gt=0.0)] = 0.1
     timeout_s: Annotated[float, Field(gt=0.0)] | None = None
+    crowd: Annotated[int, Field(ge=1)] | Literal["never"] = 10
+
+    @field_validator("crowd", mode="before")
+    @classmethod
+    def _crowd_count_or_never(cls, v: Any) -> Any:
+        if v == "never" or (isinstance(v, int) and not isinstance(v, bool) and v >= 1):
+            return v
+        raise ValueError(f"must be an integer >= 1 or never, got {v!r}")
 
 
 class PlannerConfig(BaseModel):
