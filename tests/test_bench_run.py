@@ -215,11 +215,14 @@ def test_a_run_reports_its_peak_memory(monkeypatch):
 
 
 class _FakeFuture:
-    def __init__(self, fn, arg, log):
-        self.fn, self.arg, self.log = fn, arg, log
+    def __init__(self, fn, arg, log, culprit=None):
+        self.fn, self.arg, self.log, self.culprit = fn, arg, log, culprit
 
     def result(self):
-        return {"status": "ok", "solved": True, "time": 0.0}
+        # a batch of runs; one holding the culprit is lost with its worker
+        if any(run.index == self.culprit for run in self.arg):
+            raise RuntimeError("KilledWorker: the worker died")
+        return [{"status": "ok", "solved": True, "time": 0.0} for _ in self.arg]
 
     def release(self):
         self.log["in_flight"] -= 1
@@ -228,8 +231,8 @@ class _FakeFuture:
 class _FakeDistributed:
     """Just enough of dask.distributed to watch how many tasks are in flight."""
 
-    def __init__(self):
-        self.log = {"in_flight": 0, "most": 0, "submitted": 0}
+    def __init__(self, culprit=None):
+        self.log = {"in_flight": 0, "most": 0, "submitted": 0, "sizes": []}
         outer = self
 
         class Client:
@@ -240,7 +243,8 @@ class _FakeDistributed:
                 outer.log["in_flight"] += 1
                 outer.log["submitted"] += 1
                 outer.log["most"] = max(outer.log["most"], outer.log["in_flight"])
-                return _FakeFuture(fn, arg, outer.log)
+                outer.log["sizes"].append(len(arg))
+                return _FakeFuture(fn, arg, outer.log, culprit)
 
             def scheduler_info(self):
                 return {"workers": {"a": {}, "b": {}}}
@@ -275,6 +279,34 @@ def test_at_most_a_few_runs_per_worker_are_in_flight(tmp_path):
                          summary, None)
     assert fake.log["submitted"] == 40 and len(summary.done) == 40
     assert fake.log["most"] == runner.IN_FLIGHT_PER_WORKER * 2 < 40
+    assert set(fake.log["sizes"]) == {1}  # a small experiment: one run per task
+
+
+@pytest.mark.parametrize("culprit", [None, 37])
+def test_a_large_experiment_goes_in_batches_and_a_lost_batch_run_by_run(tmp_path, culprit):
+    from gwac.bench import runner
+
+    n = 200
+    exp = experiment_from_dict({"experiment": "t", "scenes": [
+        {"generate": "env1", "seeds": list(range(n))}], "runs": [{"planner": "gwac-exact"}]})
+    size = runner.batch_size(n, 2)
+    assert 1 < size <= runner.BATCH_MAX
+    fake = _FakeDistributed(culprit)
+    with runner.BenchmarkDB(tmp_path / "r.db") as db:
+        summary = runner.BenchSummary()
+        runner._dispatch(fake, exp, db, exp.expand(), None, "tcp://fake:1", None, None,
+                         summary, None)
+    rows = _rows(tmp_path / "r.db")
+    assert sorted(r["run_key"] for r in rows) == sorted(r.id for r in exp.expand())
+    assert fake.log["most"] <= runner.IN_FLIGHT_PER_WORKER * 2
+    batches = -(-n // size)
+    if culprit is None:
+        assert fake.log["sizes"].count(size) == n // size and len(fake.log["sizes"]) == batches
+        assert len(summary.done) == n and not summary.failed
+    else:  # the culprit's batch again one run per task: only the culprit fails
+        assert len(fake.log["sizes"]) == batches + size
+        assert summary.failed == [r.id for r in exp.expand() if r.index == culprit]
+        assert [r["status_word"] for r in rows if r["status_word"] != "ok"] == ["crashed"]
 
 
 def test_a_progress_bar_counts_the_rows(tmp_path):

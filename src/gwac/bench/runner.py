@@ -33,6 +33,7 @@ import signal
 import sys
 import time
 import warnings
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -42,8 +43,9 @@ from ..errors import GwacError, OptionError
 from .adapters import adapter_for, skip_reason
 from .ompldb import BenchmarkDB
 
-__all__ = ["BenchSetupError", "BenchSummary", "COMMIT_EVERY_S", "IN_FLIGHT_PER_WORKER",
-           "execute_run", "run_experiment", "INSTALL_HINT"]
+__all__ = ["BenchSetupError", "BenchSummary", "BATCH_MAX", "COMMIT_EVERY_S",
+           "IN_FLIGHT_PER_WORKER", "batch_size", "execute_run", "execute_runs", "run_experiment",
+           "INSTALL_HINT"]
 
 #: The line printed when Dask is not installed.
 INSTALL_HINT = "gwac bench run needs Dask distributed: pip install gwac[bench]"
@@ -266,9 +268,11 @@ def run_experiment(experiment, out: str | Path, *, workers: int | None = None,
 
     Notes
     -----
-    At most :data:`IN_FLIGHT_PER_WORKER` runs per worker are submitted at a time, the next
-    as each row comes back, so the memory of the client and the scheduler does not grow with
-    the size of the experiment.
+    At most :data:`IN_FLIGHT_PER_WORKER` tasks per worker are submitted at a time, the next
+    as each task's rows come back, so the memory of the client and the scheduler does not
+    grow with the size of the experiment. A task is one run, or in a large experiment a
+    batch of up to :data:`BATCH_MAX` (:func:`batch_size`); a batch lost with its worker is
+    sent again one run per task, so that only a run that kills its worker fails.
 
     Returns
     -------
@@ -318,6 +322,51 @@ COMMIT_EVERY_S = 1.0
 #: experiment of any size holds a bounded number of runs and results at once.
 IN_FLIGHT_PER_WORKER = 4
 
+#: Runs per task, at most. An experiment with many more runs than fill the workers' windows
+#: sends them in batches (:func:`execute_runs`), so that the client's and the scheduler's
+#: work per task (about 17 ms, on the cores the runs need) is shared by several runs; a
+#: small one sends them one by one.
+BATCH_MAX = 8
+
+
+def batch_size(runs: int, workers: int) -> int:
+    """Runs per task for an experiment of ``runs`` runs on ``workers`` workers.
+
+    Parameters
+    ----------
+    runs : int
+        Runs to do.
+    workers : int
+        Workers of the cluster.
+
+    Returns
+    -------
+    int
+        1 until the runs fill every worker's window (:data:`IN_FLIGHT_PER_WORKER` tasks)
+        four times over, then more, up to :data:`BATCH_MAX`.
+
+    Examples
+    --------
+    >>> batch_size(10, 2), batch_size(400, 2), batch_size(10_000, 2)
+    (1, 8, 8)
+    """
+    return max(1, min(BATCH_MAX, runs // (workers * IN_FLIGHT_PER_WORKER * 4)))
+
+
+def execute_runs(runs: list) -> list[dict[str, Any]]:
+    """:func:`execute_run` for each run of a batch, in order.
+
+    Parameters
+    ----------
+    runs : list of gwac.bench.experiment.Run
+
+    Returns
+    -------
+    list of dict
+        Their rows.
+    """
+    return [execute_run(run) for run in runs]
+
 
 def _n_workers(client, workers: int | None) -> int:
     if workers is not None:
@@ -333,17 +382,20 @@ def _dispatch(distributed, experiment, db, todo, workers, scheduler, log, on_row
     client, cluster = _client(distributed, workers, scheduler)
     bar = None if progress is None else progress(len(todo), experiment.name)
     try:
-        window = IN_FLIGHT_PER_WORKER * _n_workers(client, workers)
-        pending = iter(todo)
+        n_workers = _n_workers(client, workers)
+        window = IN_FLIGHT_PER_WORKER * n_workers
+        size = batch_size(len(todo), n_workers)
+        batches = deque(todo[i:i + size] for i in range(0, len(todo), size))
         futures: dict[Any, Any] = {}
 
         def submit() -> Any:
-            run = next(pending, None)
-            if run is None:
+            if not batches:
                 return None
-            fut = client.submit(execute_run, run, pure=False,
-                                key=f"gwac-bench-{run.index}-{os.getpid()}-{time.time_ns()}")
-            futures[fut] = run
+            batch = batches.popleft()
+            fut = client.submit(execute_runs, batch, pure=False,
+                                key=f"gwac-bench-{batch[0].index}-{len(batch)}-{os.getpid()}-"
+                                    f"{time.time_ns()}")
+            futures[fut] = batch
             return fut
 
         queue = distributed.as_completed([f for f in (submit() for _ in range(window))
@@ -351,33 +403,36 @@ def _dispatch(distributed, experiment, db, todo, workers, scheduler, log, on_row
         done = 0
         committed = time.perf_counter()
         for fut in queue:
-            run = futures.pop(fut)
+            batch = futures.pop(fut)
             try:
-                row = fut.result()
+                rows = fut.result()
             except Exception as exc:  # noqa: BLE001 - a worker died or the task failed
                 text = f"{type(exc).__name__}: {exc}".strip().splitlines()[0]
-                row = _failed("crashed", text, math.nan)
+                rows = None if len(batch) > 1 else [_failed("crashed", text, math.nan)]
             fut.release()
+            if rows is None:  # a batch lost: each of its runs again on its own, so that
+                batches.extendleft([run] for run in reversed(batch))  # only a culprit fails
             nxt = submit()
             if nxt is not None:
                 queue.add(nxt)
-            db.record(run, row, experiment=experiment.name)
-            now = time.perf_counter()
-            if now - committed >= COMMIT_EVERY_S:
-                db.commit()
-                committed = now
-            done += 1
-            (summary.failed if row.get("status") in ("error", "crashed", "time_limit")
-             else summary.done).append(run.id)
-            if bar is not None:
-                bar.update(done, f"{run.id}: {row.get('status')}")
-            else:
-                t = row.get("time")
-                _say(log, f"[{done}/{len(todo)}] {run.id}: {row.get('status')}"
-                          + (f" ({t:.3g} s)" if isinstance(t, float) and math.isfinite(t)
-                             else ""))
-            if on_row is not None:
-                on_row(run, row)
+            for run, row in zip(batch, rows or (), strict=False):
+                db.record(run, row, experiment=experiment.name)
+                now = time.perf_counter()
+                if now - committed >= COMMIT_EVERY_S:
+                    db.commit()
+                    committed = now
+                done += 1
+                (summary.failed if row.get("status") in ("error", "crashed", "time_limit")
+                 else summary.done).append(run.id)
+                if bar is not None:
+                    bar.update(done, f"{run.id}: {row.get('status')}")
+                else:
+                    t = row.get("time")
+                    _say(log, f"[{done}/{len(todo)}] {run.id}: {row.get('status')}"
+                              + (f" ({t:.3g} s)" if isinstance(t, float) and math.isfinite(t)
+                                 else ""))
+                if on_row is not None:
+                    on_row(run, row)
     finally:
         db.commit()  # what came back, also when the experiment is stopped (Ctrl-C)
         if bar is not None:
