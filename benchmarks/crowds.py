@@ -75,6 +75,7 @@ TIMEOUT = 120.0
 HORIZON = TIMEOUT + 4.0          # the crowd exists a little longer than the time-out
 ROBOT = {"speed": 1.0, "max_speed": 2.0, "sensor_range": 6.0}
 MARGIN = 0.3
+CROWD = 10                       # planner.dynamic.crowd, as gwac import-crowd writes it
 INSET = 1.0                      # robot start/goal distance from the world's edge (generated)
 OUT = 0.3                        # a body is outside once its reference is this far out
 FAMILIES = ("zara", "random", "groups", "counterflow")
@@ -291,7 +292,7 @@ def _robot_pair(rng, direction: str, world, inset: float) -> tuple[list, list]:
 def _base_dict(world, start, goal, name: str) -> dict:
     return {"version": 1, "name": name, "world": list(world), "margin": MARGIN,
             "enlarge": "offset", "robot": {"start": start, "goal": goal, **ROBOT},
-            "planner": {"method": "exact", "dynamic": {"timeout_s": TIMEOUT}}}
+            "planner": {"method": "exact", "dynamic": {"timeout_s": TIMEOUT, "crowd": CROWD}}}
 
 
 # --------------------------------------------------------------------------------------

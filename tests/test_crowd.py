@@ -626,6 +626,21 @@ def test_template_gives_world_static_obstacles_margin_and_robot():
     assert len(scn.dynamic_obstacles) == len(load_crowd("zara01").window(200, 210).ids)
 
 
+def test_an_imported_crowd_steers_unless_its_template_says_otherwise():
+    plain = crowd_scenario("zara01", start=(1, 6), goal=(14, 6), t_from=200, t_to=210)
+    assert plain.planner.dynamic.crowd == 10
+    tpl = load_scenario("env1")  # no crowd key: the format's default, never
+    assert tpl.planner.dynamic.crowd == "never"
+    assert crowd_scenario("zara01", template=tpl, t_from=200, t_to=210,
+                          start=(3, 3)).planner.dynamic.crowd == 10
+    d = tpl.model_dump()
+    for setting in ("never", 4):
+        d["planner"]["dynamic"]["crowd"] = setting
+        own = scenario_from_dict(d)
+        assert crowd_scenario("zara01", template=own, t_from=200, t_to=210,
+                              start=(3, 3)).planner.dynamic.crowd == setting
+
+
 def test_saved_crowd_scene_loads_back_identical(tmp_path):
     scn = crowd_scenario("zara01", start=(1, 6), goal=(14, 6), t_from=200, t_to=230)
     for suffix in (".yaml", ".json"):

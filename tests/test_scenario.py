@@ -211,5 +211,5 @@ def test_schema_lists_every_field_with_defaults():
     assert ga["population"]["default"] == 30
     dyn = schema["$defs"]["DynamicConfig"]["properties"]
     assert set(dyn) == {"trap_wait", "sensing_period", "speed_step", "timeout_s", "crowd"}
-    assert dyn["crowd"]["default"] == 10
+    assert dyn["crowd"]["default"] == "never"
     assert {"type": "integer", "minimum": 1} in dyn["crowd"]["anyOf"]

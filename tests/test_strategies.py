@@ -99,9 +99,7 @@ def test_gwac_steer_in_real_crowds_reaches_without_an_avoidable_violation(name):
     assert run.status is RunStatus.REACHED
     assert not run.audit.avoidable, run.audit.avoidable
     straight = np.hypot(*(np.asarray(scn.robot.goal) - scn.robot.start)) / scn.robot.speed
-    d = scn.model_dump()
-    d["planner"]["dynamic"]["crowd"] = "never"  # the paper's rules alone
-    w = gwac.simulate(gwac.scenario_from_dict(d), method="exact")
+    w = gwac.simulate(_with_crowd(scn, "never"), method="exact")  # the paper's rules alone
     assert not any(e["kind"] == EventKind.CROWD for e in w.events)
     assert run.arrival_time_s < w.arrival_time_s  # faster than the paper's rules here
     assert run.arrival_time_s < 2.0 * straight
@@ -125,7 +123,7 @@ def test_the_command_line_offers_every_named_strategy():
 
 # -- gwac in a crowd: W/A C below planner.dynamic.crowd moving obstacles in range, steering above
 
-def _crowd_scene(crowd=..., people=12):
+def _crowd_scene(crowd=10, people=12):
     """The robot crosses a 20 x 12 m room from left to right while ``people`` walk down
     across its way, side by side in a loose row."""
     dyn = [{"shape": [[-0.25, -0.25], [0.25, -0.25], [0.25, 0.25], [-0.25, 0.25]],
@@ -137,7 +135,7 @@ def _crowd_scene(crowd=..., people=12):
                    "sensor_range": 6.0},
          "static_obstacles": [], "dynamic_obstacles": dyn,
          "planner": {"method": "exact", "dynamic": {"timeout_s": 120.0}}}
-    if crowd is not ...:
+    if crowd is not ...:  # ...: the format's default
         d["planner"]["dynamic"]["crowd"] = crowd
     return gwac.scenario_from_dict(d)
 
@@ -146,10 +144,18 @@ def _crowd_events(run):
     return [e for e in run.events if e["kind"] == EventKind.CROWD]
 
 
+def _with_crowd(scn, crowd):
+    d = scn.model_dump()
+    d["planner"]["dynamic"]["crowd"] = crowd
+    return gwac.scenario_from_dict(d)
+
+
 @pytest.mark.parametrize("name", ["false-reached.json", "crowd-contact.json"])
 def test_gwac_steers_in_real_crowds_and_the_audit_finds_no_avoidable_violation(name):
-    scn = gwac.load_scenario(DATA / name)
-    assert scn.planner.dynamic.crowd == 10
+    old = gwac.load_scenario(DATA / name)  # written before planner.dynamic.crowd existed
+    assert old.planner.dynamic.crowd == "never"
+    assert not _crowd_events(gwac.simulate(old, method="exact"))  # its meaning is kept
+    scn = _with_crowd(old, 10)
     run = gwac.simulate(scn, method="exact")
     assert run.strategy == "gwac"
     ev = _crowd_events(run)
@@ -181,6 +187,9 @@ def test_with_foresight_gwac_does_not_run_ahead_of_a_row_of_people_to_the_wall()
 def test_below_the_crowd_threshold_gwac_is_the_paper_rules():
     never = gwac.simulate(_crowd_scene("never"))
     above = gwac.simulate(_crowd_scene(13))  # more than there are people
+    default = gwac.simulate(_crowd_scene(...))
+    assert not _crowd_events(default)
+    np.testing.assert_array_equal(never.trajectory, default.trajectory)
     assert not _crowd_events(never) and not _crowd_events(above)
     np.testing.assert_array_equal(never.trajectory, above.trajectory)
     assert never.events == above.events
@@ -189,15 +198,14 @@ def test_below_the_crowd_threshold_gwac_is_the_paper_rules():
 
 
 @pytest.mark.parametrize("name", ["fig5", "env1"])
-def test_the_paper_scenes_never_steer(name):
+def test_the_paper_scenes_would_not_steer_even_with_crowd_10(name):
     scn = gwac.load_scenario(name)
-    assert len(scn.dynamic_obstacles) < scn.planner.dynamic.crowd
+    assert scn.planner.dynamic.crowd == "never" and len(scn.dynamic_obstacles) < 10
     run = gwac.simulate(scn, method="exact")
-    d = scn.model_dump()
-    d["planner"]["dynamic"]["crowd"] = "never"
-    w = gwac.simulate(gwac.scenario_from_dict(d), method="exact")
-    assert not _crowd_events(run)
+    w = gwac.simulate(_with_crowd(scn, 10), method="exact")
+    assert not _crowd_events(w)
     np.testing.assert_array_equal(run.trajectory, w.trajectory)
+    assert run.events == w.events
 
 
 def test_the_crowd_threshold_is_checked_at_the_file_boundary():
@@ -212,6 +220,10 @@ def test_a_strategy_made_with_its_own_threshold():
     ctx = gwac.online.DynamicContext.from_problem(_crowd_scene())
     assert GwacStrategy(ctx).crowd == 10
     assert GwacStrategy(ctx, crowd=None).crowd is None
+    assert GwacStrategy(ctx, crowd="never").crowd is None
+    for bad in (0, -1, 2.5, True, "often"):
+        with pytest.raises(OptionError, match="crowd: must be an integer >= 1 or never"):
+            GwacStrategy(ctx, crowd=bad)
     s = GwacStrategy(ctx, crowd=3)
     scn = _crowd_scene()
     from gwac.online.route import Route, Sensed
@@ -225,3 +237,38 @@ def test_a_strategy_made_with_its_own_threshold():
     d = s.decide(0.0, Route([pos, scn.robot.goal]), known)
     assert d.steering and d.events[0] == {"kind": EventKind.CROWD, "steering": True,
                                           "sensed": inside}
+    # two of them left in range: back to W/A C, and the event says how many are in range
+    two = [ob for ob in known if np.hypot(*(ob.q - pos)) <= 6.0][:2]
+    back = s.decide(0.1, Route([pos, scn.robot.goal]), two)
+    assert not back.steering
+    assert back.events[0] == {"kind": EventKind.CROWD, "steering": False, "sensed": 2}
+    # a new run (t = 0) starts with W/A C: no stale switch is logged
+    s.steering = True
+    assert not any(e["kind"] == EventKind.CROWD
+                   for e in s.decide(0.0, Route([pos, scn.robot.goal]), []).events)
+
+
+def test_back_from_steering_behind_a_wall_gwac_replans_first():
+    # steering left the robot where its route's next vertex is behind a wall: W/A C must not
+    # cruise through it
+    wall = [[9, 2], [11, 2], [11, 10], [9, 10]]
+    scn = gwac.scenario_from_dict({
+        "version": 1, "world": [0, 0, 20, 12], "margin": 0.3, "enlarge": "offset",
+        "robot": {"start": [2, 6], "goal": [18, 6], "speed": 1.0, "max_speed": 2.0,
+                  "sensor_range": 6.0},
+        "static_obstacles": [wall], "dynamic_obstacles": [],
+        "planner": {"method": "exact", "dynamic": {"crowd": 3}}})
+    from gwac.geometry.predicates import segments_free
+    from gwac.online.route import Route
+
+    ctx = gwac.online.DynamicContext.from_problem(scn)
+    s = GwacStrategy(ctx)
+    s.steering = True  # as after a crowd
+    pos = np.array([7.0, 6.0])
+    d = s.decide(5.0, Route([pos, [12.0, 6.0], [18.0, 6.0]]), [])
+    assert not d.steering
+    kinds = [e["kind"] for e in d.events]
+    assert kinds[:2] == [EventKind.CROWD, EventKind.REPLAN]
+    pts = d.route.points
+    assert np.allclose(pts[0], pos) and np.allclose(pts[-1], [18.0, 6.0])
+    assert segments_free(pts[:-1], pts[1:], ctx.static_packed, ctx.tol).all()

@@ -66,10 +66,12 @@ __all__ = ["Crowd", "CrowdWindow", "load_crowd", "crowd_scenario", "body_polygon
            "crowd_names", "crowd_path", "CROWD_DEFAULTS"]
 
 #: The scene of a crowd without a template: robot speeds (m/s), sensor range (m), margin (m),
-#: enlargement, planner and time-out (s)
+#: enlargement, planner and time-out (s); and ``planner.dynamic.crowd``, which an imported
+#: scene gets unless its template sets it
 CROWD_DEFAULTS: dict[str, Any] = {"speed": 1.0, "max_speed": 2.0, "sensor_range": 6.0,
                                   "margin": 0.3, "enlarge": "offset", "method": "exact",
-                                  "timeout_s": 600.0, "radius": 0.25, "dt": 0.4, "sides": 8}
+                                  "timeout_s": 600.0, "radius": 0.25, "dt": 0.4, "sides": 8,
+                                  "crowd": 10}
 
 #: World padding around the data's bounding box (m)
 PAD = 1.0
@@ -596,7 +598,9 @@ def crowd_scenario(crowd: Crowd | CrowdWindow | str | Path, *, start=None, goal=
         The robot's cruise and top speed (m/s) and sensor range (m), replacing the
         template's or the defaults (1.0; 2.0 or ``speed`` if faster; 6.0).
     timeout_s : float, optional
-        ``planner.dynamic.timeout_s`` (default: the template's, else 600).
+        ``planner.dynamic.timeout_s`` (default: the template's, else 600). The scene also
+        gets ``planner.dynamic.crowd: 10`` (the ``gwac`` strategy steers through the crowd,
+        :class:`gwac.online.strategy.GwacStrategy`) unless the template sets ``crowd``.
     name : str, optional
         The scene's name (default: the recording's name and the window).
 
@@ -660,6 +664,9 @@ def crowd_scenario(crowd: Crowd | CrowdWindow | str | Path, *, start=None, goal=
     if timeout_s is not None:
         planner = data.setdefault("planner", {})
         planner.setdefault("dynamic", {})["timeout_s"] = timeout_s
+    if template is None or "crowd" not in template.planner.dynamic.model_fields_set:
+        data.setdefault("planner", {}).setdefault("dynamic", {})["crowd"] = \
+            CROWD_DEFAULTS["crowd"]
     data["dynamic_obstacles"] = obstacles
     if name is None:
         stem = Path(win.source).stem if win.source else "crowd"

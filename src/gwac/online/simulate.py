@@ -334,7 +334,7 @@ class _Sim:
 
 #: events that end a wait (a new decision, or the end of the run)
 _DECISIONS_AND_ENDS = (EventKind.WAIT, EventKind.MANEUVER, EventKind.ACCELERATE, EventKind.CRUISE,
-                       EventKind.BLOCKED, EventKind.REACHED)
+                       EventKind.BLOCKED, EventKind.REACHED, EventKind.CROWD)
 
 
 def _settle_waits(events: list[dict], traj: np.ndarray) -> None:

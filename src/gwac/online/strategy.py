@@ -75,24 +75,25 @@ class Strategy(Protocol):
 class GwacStrategy:
     """The paper's W/A C on-line phase (:func:`gwac.online.decide`), steering through crowds.
 
-    While fewer than ``crowd`` moving obstacles are within the robot's sensor range (their
-    predicted reference points), every decision is the paper's W/A C one. The paper's rules
-    reason about one conflicting obstacle at a time (and one more threatening the waiting
-    place); in a crowd -- ``crowd`` or more of them in range, 10 by default
-    (``planner.dynamic.crowd``) -- the robot steers instead, one sensing period at a time, with
+    Every decision is the paper's W/A C one unless the scene sets ``planner.dynamic.crowd``
+    (scenes made by ``gwac import-crowd`` set 10). The paper's rules reason about one
+    conflicting obstacle at a time (and one more threatening the waiting place); in a crowd --
+    ``crowd`` or more moving obstacles within the robot's sensor range (their predicted
+    reference points) -- the robot steers instead, one sensing period at a time, with
     the ``vo`` strategy's velocity choice (:class:`gwac.online.vo.VOStrategy`) along the same
     global path, but with its ``evade="clearance"`` rule when no velocity is free: the move
     that goes least deep into the obstacles' margins over the next 1.5 s. A ``crowd`` event
     is logged when it starts steering (``steering: true``, with the number ``sensed`` in
-    range) and when it goes back to W/A C. The paper's scenes have at most 8 moving
-    obstacles, so they never steer.
+    range) and when it goes back to W/A C (first replanning, when the steering left the
+    route's next vertex behind a static obstacle). The paper's scenes have at most 8 moving
+    obstacles, so they would not steer even with ``crowd: 10``.
 
     Parameters
     ----------
     ctx : DynamicContext
         The run's fixed context (``ctx.crowd``: the threshold, None for never).
-    crowd : int or None, optional
-        The threshold instead of ``ctx.crowd`` (None: never steer).
+    crowd : int, "never" or None, optional
+        The threshold instead of ``ctx.crowd`` (``"never"`` or None: never steer).
     foresight : float, optional
         Seconds the steering's free velocities should stay free for, when some do
         (:class:`~gwac.online.vo.VOStrategy`'s ``foresight``; default none: the 3 s horizon
@@ -102,16 +103,26 @@ class GwacStrategy:
     Examples
     --------
     >>> from gwac.scenario import load_scenario
-    >>> GwacStrategy(DynamicContext.from_problem(load_scenario("fig5"))).crowd
-    10
+    >>> ctx = DynamicContext.from_problem(load_scenario("fig5"))
+    >>> GwacStrategy(ctx).crowd is None, GwacStrategy(ctx, crowd=10).crowd
+    (True, 10)
+    >>> GwacStrategy(ctx, crowd=0)
+    Traceback (most recent call last):
+    ...
+    gwac.errors.OptionError: crowd: must be an integer >= 1 or never, got 0
     """
 
     name = "gwac"
 
     def __init__(self, ctx: DynamicContext, crowd: int | None | str = "context",
                  foresight: float | None = None):
+        if crowd == "context":
+            crowd = ctx.crowd
+        if crowd is not None and crowd != "never" and (
+                isinstance(crowd, bool) or not isinstance(crowd, int) or crowd < 1):
+            raise OptionError(f"crowd: must be an integer >= 1 or never, got {crowd!r}")
         self.ctx = ctx
-        self.crowd = ctx.crowd if crowd == "context" else crowd
+        self.crowd = None if crowd in (None, "never") else int(crowd)
         self.foresight = foresight
         self._steer = None
         self.steering = False
@@ -162,9 +173,12 @@ class GwacStrategy:
         Decision
         """
         crowd = self.crowd
+        if t <= 0.0:
+            self.steering = False
         n = (self.in_range(t, route.points[0], known)
-             if crowd is not None and len(known) >= crowd else 0)
+             if crowd is not None and (self.steering or len(known) >= crowd) else 0)
         steer = crowd is not None and n >= crowd
+        back: list[dict] = []
         if steer:
             vo = self._steering()
             if not self.steering:
@@ -172,11 +186,25 @@ class GwacStrategy:
             d = vo.decide(t, route, known)
             d.steering = True
         else:
+            if self.steering:  # back to W/A C: from here, clear of the static obstacles
+                route = self._rejoin(t, route, known, back)
             d = decide(self.ctx, t, route, known)
         if steer != self.steering:
-            d.events = [{"kind": EventKind.CROWD, "steering": steer, "sensed": n}, *d.events]
+            d.events = [{"kind": EventKind.CROWD, "steering": steer, "sensed": n}, *back,
+                        *d.events]
             self.steering = steer
         return d
+
+    def _rejoin(self, t: float, route: Route, known: list[Sensed], events: list) -> Route:
+        """The route W/A C takes over after steering: the same, or, when its next vertex is
+        hidden by a static obstacle from where the steering left the robot, a new exact path
+        to the goal (a ``replan`` event in ``events``)."""
+        from .vo import _reroute
+
+        vo = self._steering()
+        if len(route.points) < 2:
+            return route
+        return _reroute(vo, vo, t, route.points[0], route, known, events)
 
 
 class SteerStrategy:

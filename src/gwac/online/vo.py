@@ -160,12 +160,14 @@ class VOStrategy:
                  horizon: float = 3.0, stop_time: float | None = None, slack: float = 0.0,
                  accelerate_hold: float = 1.0, problem: Any = None, evade: str = "latest",
                  evade_horizon: float = 1.5, foresight: float | None = None):
-        if headings < 1 or speeds < 1 or evade not in ("latest", "clearance"):
+        if (headings < 1 or speeds < 1 or evade not in ("latest", "clearance")
+                or (foresight is not None and not foresight > horizon)):
             from ..errors import OptionError
 
-            raise OptionError(f"vo needs at least one heading and one speed, and evade "
-                              f"'latest' or 'clearance', got headings={headings}, "
-                              f"speeds={speeds}, evade={evade!r}")
+            raise OptionError(f"vo needs at least one heading and one speed, evade "
+                              f"'latest' or 'clearance', and a foresight longer than the "
+                              f"horizon, got headings={headings}, speeds={speeds}, "
+                              f"evade={evade!r}, foresight={foresight!r}")
         self.evade = evade
         self.evade_horizon = float(evade_horizon)
         self.foresight = None if foresight is None else float(foresight)

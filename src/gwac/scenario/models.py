@@ -89,7 +89,7 @@ class DynamicConfig(BaseModel):
     sensing_period: Annotated[float, Field(gt=0.0)] = 0.1
     speed_step: Annotated[float, Field(gt=0.0)] = 0.1
     timeout_s: Annotated[float, Field(gt=0.0)] | None = None
-    crowd: Annotated[int, Field(ge=1)] | Literal["never"] = 10
+    crowd: Annotated[int, Field(ge=1)] | Literal["never"] = "never"
 
     @field_validator("crowd", mode="before")
     @classmethod
