@@ -248,7 +248,8 @@ def test_a_strategy_made_with_its_own_threshold():
                    for e in s.decide(0.0, Route([pos, scn.robot.goal]), []).events)
 
 
-def test_back_from_steering_behind_a_wall_gwac_replans_first():
+@pytest.mark.parametrize("which", ["gwac", "gwac-steer"])
+def test_back_from_steering_behind_a_wall_w_a_c_replans_first(which):
     # steering left the robot where its route's next vertex is behind a wall: W/A C must not
     # cruise through it
     wall = [[9, 2], [11, 2], [11, 10], [9, 10]]
@@ -262,13 +263,18 @@ def test_back_from_steering_behind_a_wall_gwac_replans_first():
     from gwac.online.route import Route
 
     ctx = gwac.online.DynamicContext.from_problem(scn)
-    s = GwacStrategy(ctx)
-    s.steering = True  # as after a crowd
+    if which == "gwac":
+        s = GwacStrategy(ctx)
+        s.steering = True  # as after a crowd
+    else:
+        s = SteerStrategy(ctx)
+        s._steered = True  # as after a steering step
     pos = np.array([7.0, 6.0])
     d = s.decide(5.0, Route([pos, [12.0, 6.0], [18.0, 6.0]]), [])
-    assert not d.steering
+    assert not d.steering and d.kind == DecisionKind.CRUISE
     kinds = [e["kind"] for e in d.events]
-    assert kinds[:2] == [EventKind.CROWD, EventKind.REPLAN]
+    first = [EventKind.CROWD, EventKind.REPLAN] if which == "gwac" else [EventKind.REPLAN]
+    assert kinds[:len(first)] == first
     pts = d.route.points
     assert np.allclose(pts[0], pos) and np.allclose(pts[-1], [18.0, 6.0])
     assert segments_free(pts[:-1], pts[1:], ctx.static_packed, ctx.tol).all()

@@ -196,15 +196,8 @@ class GwacStrategy:
         return d
 
     def _rejoin(self, t: float, route: Route, known: list[Sensed], events: list) -> Route:
-        """The route W/A C takes over after steering: the same, or, when its next vertex is
-        hidden by a static obstacle from where the steering left the robot, a new exact path
-        to the goal (a ``replan`` event in ``events``)."""
-        from .vo import _reroute
-
-        vo = self._steering()
-        if len(route.points) < 2:
-            return route
-        return _reroute(vo, vo, t, route.points[0], route, known, events)
+        """The route W/A C takes over after steering (see :func:`_clear_of_walls`)."""
+        return _clear_of_walls(self._steering(), route, events)
 
 
 class SteerStrategy:
@@ -236,6 +229,7 @@ class SteerStrategy:
         self.ctx = ctx
         self.vo = VOStrategy(ctx)
         self.max_wait = float(max_wait)
+        self._steered = False
 
     def decide(self, t: float, route: Route, known: list[Sensed]) -> Decision:
         """One decision (see :class:`Strategy`).
@@ -255,12 +249,39 @@ class SteerStrategy:
             The W/A C decision when it cruises, accelerates, replans or holds before a
             standing obstacle (or waits at most ``max_wait``); else the ``vo`` one.
         """
+        back: list[dict] = []
+        if t <= 0.0:
+            self._steered = False
+        if self._steered:  # after a steering step: W/A C from here, clear of the walls
+            route = _clear_of_walls(self.vo, route, back)
         d = decide(self.ctx, t, route, known)
-        if d.kind in (DecisionKind.CRUISE, DecisionKind.ACCELERATE) or d.around_standing:
-            return d
-        if d.kind is DecisionKind.WAIT and not d.reason and d.until - t <= self.max_wait:
-            return d
-        return self.vo.decide(t, route, known)
+        keep = d.kind in (DecisionKind.CRUISE, DecisionKind.ACCELERATE) or d.around_standing
+        if (keep or (d.kind is DecisionKind.WAIT and not d.reason
+                     and d.until - t <= self.max_wait)):
+            self._steered = False
+        else:
+            self._steered = True
+            d = self.vo.decide(t, route, known)
+        d.events = [*back, *d.events]
+        return d
+
+
+def _clear_of_walls(vo, route: Route, events: list[dict]) -> Route:
+    """``route``, or when a steering step left its next vertex hidden by a static obstacle
+    from the robot, the exact path from the robot to the goal (``vo._replan``; a ``replan``
+    event appended to ``events``)."""
+    if len(route.points) < 2:
+        return route
+    pos = route.points[0]
+    if vo._static_free(pos[None, :], route.points[1][None, :])[0]:
+        return route
+    path = vo._replan(pos, route.points[-1])
+    if path is None:
+        return route
+    new = Route(np.vstack([pos[None, :], path[1:]]))
+    events.append({"kind": EventKind.REPLAN, "around": [],
+                   "path": [[float(x), float(y)] for x, y in new.points]})
+    return new
 
 
 def _vo(ctx: DynamicContext) -> Strategy:
