@@ -126,6 +126,8 @@ class GwacStrategy:
         self.foresight = foresight
         self._steer = None
         self.steering = False
+        if foresight is not None:
+            self._steering()  # a bad foresight is an OptionError here, not in a run
 
     def in_range(self, t: float, pos, known: list[Sensed]) -> int:
         """How many sensed obstacles are predicted within sensor range at ``t``.
@@ -187,17 +189,13 @@ class GwacStrategy:
             d.steering = True
         else:
             if self.steering:  # back to W/A C: from here, clear of the static obstacles
-                route = self._rejoin(t, route, known, back)
+                route = _clear_of_walls(self._steering(), route, back)
             d = decide(self.ctx, t, route, known)
         if steer != self.steering:
             d.events = [{"kind": EventKind.CROWD, "steering": steer, "sensed": n}, *back,
                         *d.events]
             self.steering = steer
         return d
-
-    def _rejoin(self, t: float, route: Route, known: list[Sensed], events: list) -> Route:
-        """The route W/A C takes over after steering (see :func:`_clear_of_walls`)."""
-        return _clear_of_walls(self._steering(), route, events)
 
 
 class SteerStrategy:
