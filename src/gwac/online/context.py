@@ -10,7 +10,7 @@ import numpy as np
 from ..geometry.convex import convex_hull, halfplanes
 from ..geometry.polygons import enlarge_polygon
 from ..planning.visibility import node_usable
-from ..scenario.models import Scenario
+from ..scenario.models import Scenario, crowd_threshold
 from ..scenario.problem import Problem, prepare
 from ._kernels import FOREVER
 from .route import Sensed
@@ -74,7 +74,7 @@ class DynamicContext:
             period=float(dyn.sensing_period), static_packed=packed,
             static_nodes=np.ascontiguousarray(nodes), backoff=max(1e-6, 1e-5 * size),
             problem=problem, sensor_range=float(scn.robot.sensor_range),
-            crowd=None if dyn.crowd == "never" else int(dyn.crowd),
+            crowd=crowd_threshold(dyn.crowd),
         )
         # warm the hull cache (pure geometry of each shape; used once the shape is sensed)
         for k, ob in enumerate(scn.dynamic_obstacles):

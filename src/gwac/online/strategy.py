@@ -31,9 +31,10 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from ..errors import OptionError
+from ..scenario.models import crowd_threshold
 from .context import DynamicContext
 from .decide import decide
-from .decision import Decision
+from .decision import Decision, _pt
 from .kinds import DecisionKind, EventKind
 from .route import Route, Sensed
 
@@ -118,11 +119,11 @@ class GwacStrategy:
                  foresight: float | None = None):
         if crowd == "context":
             crowd = ctx.crowd
-        if crowd is not None and crowd != "never" and (
-                isinstance(crowd, bool) or not isinstance(crowd, int) or crowd < 1):
-            raise OptionError(f"crowd: must be an integer >= 1 or never, got {crowd!r}")
+        try:
+            self.crowd = None if crowd is None else crowd_threshold(crowd)
+        except ValueError as exc:
+            raise OptionError(f"crowd: {exc}") from None
         self.ctx = ctx
-        self.crowd = None if crowd in (None, "never") else int(crowd)
         self.foresight = foresight
         self._steer = None
         self.steering = False
@@ -268,17 +269,12 @@ def _clear_of_walls(vo, route: Route, events: list[dict]) -> Route:
     """``route``, or when a steering step left its next vertex hidden by a static obstacle
     from the robot, the exact path from the robot to the goal (``vo._replan``; a ``replan``
     event appended to ``events``)."""
-    if len(route.points) < 2:
+    from .vo import _unhidden
+
+    new = _unhidden(vo, route) if len(route.points) >= 2 else None
+    if new is None:
         return route
-    pos = route.points[0]
-    if vo._static_free(pos[None, :], route.points[1][None, :])[0]:
-        return route
-    path = vo._replan(pos, route.points[-1])
-    if path is None:
-        return route
-    new = Route(np.vstack([pos[None, :], path[1:]]))
-    events.append({"kind": EventKind.REPLAN, "around": [],
-                   "path": [[float(x), float(y)] for x, y in new.points]})
+    events.append({"kind": EventKind.REPLAN, "around": [], "path": [_pt(p) for p in new.points]})
     return new
 
 

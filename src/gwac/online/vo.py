@@ -267,6 +267,17 @@ class VOStrategy:
             self._known_arr = (idx, q, v, ts, rows, list(known))  # keeps the ids alive
         return self._known_arr[:5]
 
+    def _within_reach(self, t: float, pos: np.ndarray, known: list[Sensed], H: float,
+                      pad: float = 0.0):
+        """(index, robot relative to the reference point, velocity, table row) of the sensed
+        obstacles that can come within reach of the robot in ``H`` seconds (their enlarged
+        shapes' circumradius grown by ``pad``); the others are left out."""
+        idx, q, u, ts, rows = self._arrays(known)
+        r0 = pos[None, :] - (q + u * (t - ts)[:, None])
+        reach = (self.ctx.max_speed + np.hypot(u[:, 0], u[:, 1])) * H + self._R[rows] + pad
+        near = np.flatnonzero(np.hypot(r0[:, 0], r0[:, 1]) <= reach)
+        return idx[near], r0[near], u[near], rows[near]
+
     def contact_keys(self, t: float, pos, velocities, known: list[Sensed]):
         """First predicted contact of each candidate velocity with the sensed obstacles.
 
@@ -310,15 +321,9 @@ class VOStrategy:
         none = (np.full((len(V), 0), np.inf), np.zeros(0, dtype=np.int64))
         if not known:
             return none
-        idx, q, u, ts, rows = self._arrays(known)
-        r0 = pos[None, :] - (q + u * (t - ts)[:, None])
-        # obstacles that cannot come within reach during the horizon are left out
-        reach = ((self.ctx.max_speed + np.hypot(u[:, 0], u[:, 1])) * H + self._R[rows]
-                 + self.slack)
-        near = np.flatnonzero(np.hypot(r0[:, 0], r0[:, 1]) <= reach)
-        if not len(near):
+        idx, r0, u, rows = self._within_reach(t, pos, known, H, self.slack)
+        if not len(idx):
             return none
-        rows, r0, u, idx = rows[near], r0[near], u[near], idx[near]
         # the slack, except for obstacles whose slack-grown shape already holds the robot
         # (then it may move out of the ring): per obstacle, (M,)
         slack = np.zeros(len(rows))
@@ -423,13 +428,9 @@ class VOStrategy:
         taus = np.minimum(np.arange(1, steps + 1) * self.ctx.period, H)      # (S,)
         if not known:
             return np.full(len(V), np.inf)
-        _, q, u, ts, rows = self._arrays(known)
-        r0 = pos[None, :] - (q + u * (t - ts)[:, None])                      # (M, 2)
-        reach = (self.ctx.max_speed + np.hypot(u[:, 0], u[:, 1])) * H + self._R[rows]
-        near = np.flatnonzero(np.hypot(r0[:, 0], r0[:, 1]) <= reach)
-        if not len(near):
+        idx, r0, u, rows = self._within_reach(t, pos, known, H)             # r0: (M, 2)
+        if not len(idx):
             return np.full(len(V), np.inf)
-        r0, u, rows = r0[near], u[near], rows[near]
         N = self._N[:, rows]                                                 # (E, M, 2)
         real = np.abs(N).sum(axis=2) > 0
         A = np.where(real, N[..., 0] * r0[:, 0] + N[..., 1] * r0[:, 1] - self._C[:, rows],
@@ -749,6 +750,17 @@ class VOStrategy:
         return DecisionKind.CRUISE
 
 
+def _unhidden(vo: VOStrategy, route: Route) -> Route | None:
+    """A new route from the robot (``route.points[0]``) when a static obstacle hides the
+    route's next vertex from it (the robot was pushed off its path): the exact path to the
+    goal (``vo._replan``); None when the vertex is in sight or there is no path."""
+    pos = route.points[0]
+    if vo._static_free(pos[None, :], route.points[1][None, :])[0]:
+        return None
+    path = vo._replan(pos, route.points[-1])
+    return None if path is None else Route(np.vstack([pos[None, :], path[1:]]))
+
+
 def _reroute(host, vo: VOStrategy, t: float, pos: np.ndarray, route: Route,
              known: list[Sensed], events: list[dict]) -> Route:
     """The route a steering strategy (``vo``, ``orca``) heads along now: the same, or a new
@@ -759,18 +771,16 @@ def _reroute(host, vo: VOStrategy, t: float, pos: np.ndarray, route: Route,
     ``_stuck_since``, ``_best_left``, ``_best_t``); the ``replan`` events go to ``events``.
     """
     ctx = vo.ctx
-    target = route.points[1]
-    if not vo._static_free(pos[None, :], target[None, :])[0]:
-        path = vo._replan(pos, route.points[-1])
-        if path is not None:
-            route = Route(np.vstack([pos[None, :], path[1:]]))
-            tail = route.points[1:]
-            same = (host._replanned is not None and len(tail) == len(host._replanned)
-                    and np.allclose(tail, host._replanned, rtol=0.0, atol=1e-9))
-            if not same:  # the same way again (pushed off it again): no new event
-                events.append({"kind": EventKind.REPLAN, "around": [],
-                               "path": [_pt(p) for p in route.points]})
-            host._replanned = tail.copy()
+    new = _unhidden(vo, route)
+    if new is not None:
+        route = new
+        tail = route.points[1:]
+        same = (host._replanned is not None and len(tail) == len(host._replanned)
+                and np.allclose(tail, host._replanned, rtol=0.0, atol=1e-9))
+        if not same:  # the same way again (pushed off it again): no new event
+            events.append({"kind": EventKind.REPLAN, "around": [],
+                           "path": [_pt(p) for p in route.points]})
+        host._replanned = tail.copy()
     stood = host._stuck_since
     if stood is not None and t - max(stood, host._best_t) >= ctx.trap_wait - 1e-9:
         # no progress for trap_wait s against obstacles standing on the way: a new global

@@ -17,7 +17,7 @@ from ..geometry.polygons import enlarge_all, polygon_problem, surely_simple
 
 __all__ = [
     "Rate", "GAConfig", "DynamicConfig", "PlannerConfig", "Robot", "Leg", "DynamicObstacle",
-    "Scenario", "FORMAT_VERSION",
+    "Scenario", "FORMAT_VERSION", "crowd_threshold",
 ]
 
 
@@ -81,6 +81,35 @@ class GAConfig(BaseModel):
     block_inversion: Rate = Rate(generation=0.05, individual=0.5)
 
 
+def crowd_threshold(value: Any) -> int | None:
+    """The count of a ``planner.dynamic.crowd`` value, None for ``never``.
+
+    Parameters
+    ----------
+    value : int or "never"
+        The value.
+
+    Returns
+    -------
+    int or None
+
+    Raises
+    ------
+    ValueError
+        For anything else (``must be an integer >= 1 or never, got ...``).
+
+    Examples
+    --------
+    >>> crowd_threshold(10), crowd_threshold("never")
+    (10, None)
+    """
+    if value == "never":
+        return None
+    if isinstance(value, int) and not isinstance(value, bool) and value >= 1:
+        return int(value)
+    raise ValueError(f"must be an integer >= 1 or never, got {value!r}")
+
+
 class DynamicConfig(BaseModel):
     """Settings of the on-line (W/A C) planner and of the simulator."""
 
@@ -94,9 +123,8 @@ class DynamicConfig(BaseModel):
     @field_validator("crowd", mode="before")
     @classmethod
     def _crowd_count_or_never(cls, v: Any) -> Any:
-        if v == "never" or (isinstance(v, int) and not isinstance(v, bool) and v >= 1):
-            return v
-        raise ValueError(f"must be an integer >= 1 or never, got {v!r}")
+        crowd_threshold(v)
+        return v
 
 
 class PlannerConfig(BaseModel):
