@@ -25,7 +25,7 @@ PKG = Path(gwac.__file__).parent
 
 #: layer of each top-level part of the package (a subpackage or a module)
 LAYERS = {
-    "_version": 0, "errors": 0, "_jit": 0, "_rng": 0, "progress": 0,
+    "_version": 0, "errors": 0, "_jit": 0, "_rng": 0, "progress": 0, "_optional": 0,
     "geometry": 1,
     "scenario": 2,
     "evaluation": 3,

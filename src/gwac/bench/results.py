@@ -45,7 +45,7 @@ import numpy as np
 from ..errors import OptionError
 
 __all__ = ["BenchResults", "load_results", "read_results", "DEFAULT_METRICS",
-           "METRIC_LABELS"]
+           "METRIC_LABELS", "write_csv"]
 
 #: The metrics a report shows by default, in this order (those a database has).
 DEFAULT_METRICS = ("time", "path_length", "length_ratio", "arrival_time", "arrival_ratio",
@@ -247,15 +247,37 @@ class BenchResults:
         -------
         Path
         """
-        path = Path(path)
         cols = ["planner", "scene", "scene_kind", "scene_seed", "run_seed", "status",
                 "solved", *self.metrics, "error"]
-        with path.open("w", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=cols, extrasaction="ignore")
-            w.writeheader()
-            for r in self.rows:
-                w.writerow({c: ("" if r.get(c) is None else r[c]) for c in cols})
-        return path
+        return write_csv(self.rows, cols, path)
+
+
+def write_csv(rows: list[dict[str, Any]], columns: list[str], path: str | Path) -> Path:
+    """Write ``rows`` as CSV with the header ``columns`` (a missing value, None or NaN, is
+    an empty field).
+
+    Parameters
+    ----------
+    rows : list of dict
+        The rows.
+    columns : list of str
+        Their keys to write, in order.
+    path : str or Path
+        The file to write.
+
+    Returns
+    -------
+    Path
+    """
+    path = Path(path)
+    with path.open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(columns)
+        for r in rows:
+            w.writerow(["" if (v := r.get(c)) is None or (isinstance(v, float)
+                                                          and math.isnan(v)) else v
+                        for c in columns])
+    return path
 
 
 def _columns(conn: sqlite3.Connection, table: str) -> dict[str, str]:

@@ -80,12 +80,12 @@ True
 
 from __future__ import annotations
 
-import importlib.util
 import math
 from typing import Any
 
 import numpy as np
 
+from .._optional import installed
 from .context import DynamicContext
 from .decision import Decision, _pt
 from .kinds import DecisionKind, EventKind
@@ -116,11 +116,7 @@ def missing() -> str | None:
     >>> missing() in (None, MISSING)
     True
     """
-    try:
-        found = importlib.util.find_spec("pyrvo") is not None
-    except (ImportError, ValueError):
-        found = False
-    return None if found else MISSING
+    return None if installed("pyrvo") else MISSING
 
 
 def _ccw(poly: np.ndarray) -> np.ndarray:
@@ -206,7 +202,6 @@ class OrcaStrategy:
         self.turn = float(turn)
         self.time_horizon_obst = float(ctx.period + self.vo.stop_time
                                        if time_horizon_obst is None else time_horizon_obst)
-        self.accelerate_hold = self.vo.accelerate_hold
         d = ctx.backoff
         self._static = _shrunk(self.vo.static_polygons(), d)
         self._lo = np.array([p.min(axis=0) for p in self._static]).reshape(-1, 2)
@@ -471,10 +466,7 @@ class OrcaStrategy:
         V = vo.candidates(pos, target)
         sp = vo._cand_speed
         aim = vo._cand_heading == 0
-        ends = pos + V * (T + vo.stop_time)
-        ends[aim & (sp * (T + vo.stop_time) >= dist)] = target
-        static_ok = vo._static_free(np.broadcast_to(pos, ends.shape), ends)
-        static_ok[0] = True
+        static_ok, _ = vo._standing(pos, V, target, dist, T + vo.stop_time)  # one level
         key, _ = vo.contact_keys(t, pos, V, known)
         free = static_ok & np.isinf(key)
         some_free = bool(free.any())

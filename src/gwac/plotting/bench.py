@@ -28,7 +28,6 @@ Examples
 from __future__ import annotations
 
 import base64
-import csv
 import datetime
 import html
 import io
@@ -41,7 +40,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from .._version import __version__
-from ..bench.results import METRIC_LABELS, BenchResults
+from ..bench.results import METRIC_LABELS, BenchResults, write_csv
 
 __all__ = ["plot_metric", "plot_success", "write_report"]
 
@@ -206,16 +205,6 @@ def _table(rows: list[dict[str, Any]], columns: Sequence[str], headers: Sequence
             f"</table></div>")
 
 
-def _write_csv(rows: list[dict[str, Any]], columns: Sequence[str], path: Path) -> None:
-    with path.open("w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(columns)
-        for r in rows:
-            w.writerow(["" if (v := r.get(c)) is None or (isinstance(v, float)
-                                                          and math.isnan(v)) else v
-                        for c in columns])
-
-
 _CSS = """body{font-family:system-ui,-apple-system,'Segoe UI',sans-serif;margin:2em auto;
 max-width:1200px;padding:0 1em;color:#222}h1{font-size:1.6em}h2{font-size:1.25em;
 margin-top:1.8em;border-bottom:1px solid #ccc}table{border-collapse:collapse;font-size:.85em;
@@ -261,8 +250,8 @@ def write_report(res: BenchResults, out: str | Path, *,
     overall = res.summary(shown)
     by_kind = res.summary(shown, by_kind=True)
     columns = ["planner", "scene_kind", "runs", "solved", *shown]
-    _write_csv(overall, columns, out / "medians.csv")
-    _write_csv(by_kind, columns, out / "medians-by-kind.csv")
+    write_csv(overall, columns, out / "medians.csv")
+    write_csv(by_kind, columns, out / "medians-by-kind.csv")
     res.to_csv(out / "runs.csv")
 
     def embed(fig: Figure, name: str, caption: str) -> str:

@@ -35,7 +35,6 @@ True
 
 from __future__ import annotations
 
-import importlib.util
 import math
 from dataclasses import dataclass, field
 from importlib import import_module
@@ -44,7 +43,9 @@ from typing import Any
 import numpy as np
 import shapely
 
-from ...geometry.polygons import in_world, obstacles_containing
+from ..._optional import installed
+from ...geometry.polygons import in_world
+from ...planning.visibility import node_usable
 from ...scenario.problem import Problem
 
 __all__ = ["PEERS", "PeerPlan", "peer_module", "missing_line", "end_status",
@@ -109,11 +110,7 @@ def missing_line(package: str) -> str | None:
     -------
     str or None
     """
-    try:
-        found = importlib.util.find_spec(package) is not None
-    except (ImportError, ValueError):
-        found = False
-    if found:
+    if installed(package):
         return None
     return f"{package}: not installed (pip install gwac[peers]); skipped"
 
@@ -131,11 +128,9 @@ def end_status(problem: Problem) -> str | None:
     -------
     str or None
     """
-    for word, p in (("invalid_start", problem.start), ("invalid_goal", problem.goal)):
-        if not in_world([p], problem.world, problem.tol)[0] or \
-                obstacles_containing(p, problem.polygons, problem.tol):
-            return word
-    return None
+    ok = node_usable(np.asarray([problem.start, problem.goal], dtype=float), problem.packed,
+                     problem.world, problem.tol)   # as gwac's exact planner checks its ends
+    return "invalid_start" if not ok[0] else "invalid_goal" if not ok[1] else None
 
 
 def merged_obstacles(problem: Problem) -> list[shapely.Polygon]:
