@@ -75,7 +75,7 @@ TIMEOUT = 120.0
 HORIZON = TIMEOUT + 4.0          # the crowd exists a little longer than the time-out
 ROBOT = {"speed": 1.0, "max_speed": 2.0, "sensor_range": 6.0}
 MARGIN = 0.3
-CROWD = 10                       # planner.dynamic.crowd, as gwac import-crowd writes it
+CROWD = 3                        # planner.dynamic.crowd, as gwac import-crowd writes it
 INSET = 1.0                      # robot start/goal distance from the world's edge (generated)
 OUT = 0.3                        # a body is outside once its reference is this far out
 FAMILIES = ("zara", "random", "groups", "counterflow")
@@ -614,6 +614,7 @@ def source_digest() -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
+    global CROWD
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--runs", type=int, default=12, help="scenes per family (default 12)")
     ap.add_argument("--quick", action="store_true", help="2 scenes per family")
@@ -625,9 +626,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", metavar="OUT", help="write every per-run row to OUT")
     ap.add_argument("--save-worst", metavar="DIR",
                     help="write the scenes of the worst gwac runs to DIR (JSON)")
+    ap.add_argument("--crowd", metavar="N", default=None,
+                    help=f"planner.dynamic.crowd of every scene: an integer >= 1 or never "
+                         f"(default {CROWD})")
     ap.add_argument("--report", metavar="ROWS",
                     help="print the tables of a --json file again (no runs)")
     args = ap.parse_args(argv)
+    if args.crowd is not None:
+        CROWD = args.crowd if args.crowd == "never" else int(args.crowd)
     runs = 2 if args.quick else args.runs
     strategies = [s for s in args.strategies.split(",") if s]
     if args.report:
@@ -661,7 +667,8 @@ def main(argv: list[str] | None = None) -> int:
                   f"clear={r['min_clearance'] if r['min_clearance'] is not None else 'inf'} "
                   f"people={pmin}-{pmax} {r['simulate_s']:.1f} s", file=sys.stderr, flush=True)
     header = (f"## crowds: {runs} scenes per family, strategies {', '.join(strategies)}, "
-              f"seed {args.seed}, timeout {TIMEOUT:g} s ({time.perf_counter() - c0:.0f} s; "
+              f"seed {args.seed}, timeout {TIMEOUT:g} s, crowd {CROWD} "
+              f"({time.perf_counter() - c0:.0f} s; "
               f"gwac {gwac.__version__}, sources {digest})")
     report(rows, strategies, header)
     if args.save_worst and "gwac" in strategies:

@@ -511,6 +511,20 @@ def test_a_bad_experiment_file_is_one_line_and_exit_2(tmp_path, text, words):
     assert "bad.yaml" in err and words in err
 
 
+def test_a_database_that_fails_under_the_run_is_one_line(tmp_path, monkeypatch):
+    # e.g. "disk I/O error" at a commit: one line naming the file, exit 1, no traceback
+    import gwac.bench.runner as runner_mod
+
+    def broken(*args, **kwargs):
+        raise sqlite3.OperationalError("disk I/O error")
+
+    monkeypatch.setattr(runner_mod, "run_experiment", broken)
+    exp = _write(tmp_path, EXPERIMENT)
+    rc, _, err = _cli("bench", "run", str(exp), "--out", str(tmp_path / "r.db"))
+    assert rc == 1 and len(err.strip().splitlines()) == 1
+    assert "r.db" in err and "disk I/O error" in err and "--resume" in err
+
+
 @pytest.mark.parametrize("argv, words", [(["--workers", "0"], "--workers"),
                                          (["--workers", "1", "--scheduler", "tcp://x:1"],
                                           "--scheduler")])

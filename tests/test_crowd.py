@@ -20,6 +20,7 @@ from gwac.evaluation.audit import AuditReport, audit, is_unavoidable
 from gwac.evaluation.reference import brute_force_arrival, time_optimal_arrival
 from gwac.geometry import tolerance
 from gwac.maps.crowd import (
+    CROWD_DEFAULTS,
     body_polygon,
     crowd_names,
     crowd_path,
@@ -628,11 +629,11 @@ def test_template_gives_world_static_obstacles_margin_and_robot():
 
 def test_an_imported_crowd_steers_unless_its_template_says_otherwise():
     plain = crowd_scenario("zara01", start=(1, 6), goal=(14, 6), t_from=200, t_to=210)
-    assert plain.planner.dynamic.crowd == 10
+    assert plain.planner.dynamic.crowd == CROWD_DEFAULTS["crowd"] == 3
     tpl = load_scenario("env1")  # no crowd key: the format's default, never
     assert tpl.planner.dynamic.crowd == "never"
     assert crowd_scenario("zara01", template=tpl, t_from=200, t_to=210,
-                          start=(3, 3)).planner.dynamic.crowd == 10
+                          start=(3, 3)).planner.dynamic.crowd == 3
     d = tpl.model_dump()
     for setting in ("never", 4):
         d["planner"]["dynamic"]["crowd"] = setting

@@ -119,7 +119,7 @@ def _evade_reference(ctx, t0, route, known):
         far = t_arr + 10.0
         th, _, kh = forbidden_map(ctx, r, known, t0, plain).first_hit(
             np.array([[0.0, t0], [d, t_arr], [d, far]]))
-        if kh >= 0 and th <= t_arr + 2 * ctx.period:
+        if kh >= 0 and th <= t_arr + max(1.0, 10 * ctx.period):  # no time to get away
             continue
         score = (min(th, far) - t_arr) - 0.01 * d
         if best is None or score > best[0]:
@@ -140,3 +140,39 @@ def test_evade_takes_the_best_candidate(seed, n, static):
     assert (got is None) == (ref is None)
     if ref is not None:
         assert np.array_equal(got.route.points[1], ref)
+
+
+def test_keep_clear_keeps_more_than_the_bare_margin_when_it_can():
+    # a person standing just beside the straight way on: driving on keeps exactly the margin
+    # (0.3 m), which the next period's news can take away; a move that keeps the margin plus
+    # a period of closing speed exists (and still makes way), and is taken
+    ctx = _ctx()
+    pos = np.array([5.0, 7.0])
+    ob = Sensed(0, 0.0, np.array([6.0, 7.55]), np.zeros(2), _hexagon())  # bottom side y = 7.3
+    d = man._keep_clear(ctx, 0.0, Route([pos, [14.7, 7.0]]), [ob], 0)
+    cap = ctx.margin + ctx.period * (ctx.max_speed + 0.0)
+    (ev,) = d.events
+    assert ev["kind"] == "evade" and ev["clearance"] >= cap - 1e-9
+    assert math.dist(d.route.points[1], [14.7, 7.0]) < math.dist(pos, [14.7, 7.0])
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(1, 40))
+def test_a_step_aside_goes_where_there_is_time_to_get_away(seed, n):
+    # the place _evade steps to stays safe (the forbidden map of its route) for at least
+    # max(1 s, 10 periods) after the robot gets there
+    rng = np.random.default_rng(seed)
+    ctx = _ctx()
+    pos = rng.uniform([4.0, 1.5], [11.0, 10.0])
+    route = Route([pos, [14.7, 8.0]])
+    known = _crowd(rng, n, 0.7)
+    d = man._evade(ctx, 0.0, route, known, 0)
+    if d is None:
+        return
+    e = d.route.points[1]
+    dist = float(np.hypot(*(e - pos)))
+    t_arr = dist / ctx.max_speed
+    look = max(1.0, 10 * ctx.period)
+    fm = forbidden_map(ctx, d.route, known, 0.0, _in_slack_ring(ctx, pos, known, 0.0))
+    th, _, kh = fm.first_hit(np.array([[0.0, 0.0], [dist, t_arr], [dist, t_arr + look]]))
+    assert kh < 0, (th, t_arr)

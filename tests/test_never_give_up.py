@@ -90,6 +90,33 @@ def test_an_obstacle_appearing_on_the_robot_is_evaded_and_the_run_goes_on():
     assert run.audit.min_clearance >= evades[0]["clearance"] - 1e-9
 
 
+def test_a_second_obstacle_nearing_the_waiting_place_is_left_in_time():
+    # env2-like seed 2800 (gwac generate --like env2 --seed 2800, frozen), the one avoidable
+    # contact of a 10 000-run experiment in 0.5.0: the robot waited, one sensing period at a
+    # time, for obstacle 2 to clear its path while obstacle 1 walked at its waiting place; it
+    # stood while standing was safe for the next period and evaded only when it was not,
+    # and then no move kept clear of both (0.061 m inside obstacle 1's 3 m margin). Now it
+    # stands for one period only while the place stays safe for the look-ahead too (0.6.0).
+    scn = gwac.load_scenario(DATA / "online" / "env2-seed2800.yaml")
+    run = gwac.simulate(scn, method="exact")
+    assert run.status is RunStatus.REACHED and _ends_at_goal(run, scn)
+    assert run.audit.ok, run.audit.violations
+    assert run.audit.min_clearance >= scn.margin - 1e-6 * 300
+    evades = [e for e in run.events if e["kind"] == EventKind.EVADE]
+    assert evades  # it left the waiting place before obstacle 1 got there
+
+
+@pytest.mark.xfail(strict=True, reason="known weakness (docs/online.md): among four obstacles "
+                   "walking side by side the robot alternates between evading and W/A C "
+                   "detours back through them, and two of them squeeze it")
+def test_four_obstacles_side_by_side_do_not_squeeze_the_robot():
+    # env1-like seed 1692 (frozen): the one avoidable contact of 10 000 runs in 0.6.0
+    scn = gwac.load_scenario(DATA / "online" / "env1-seed1692.yaml")
+    run = gwac.simulate(scn, method="exact")
+    assert run.status is RunStatus.REACHED and _ends_at_goal(run, scn)
+    assert run.audit.ok, run.audit.violations
+
+
 def _crowd(seed: int, n: int) -> gwac.Scenario:
     """A small random crowd crossing the robot's way (hexagon people, legs of 0.4 s)."""
     rng = np.random.default_rng(seed)

@@ -193,6 +193,15 @@ def cmd_graph(args) -> int:
     return EXIT_OK
 
 
+def _stop_note(extra: dict) -> str:
+    """``, stopped by the time limit of S s`` or ``, stall stop`` (empty when the GA ran all
+    its generations)."""
+    stopped = extra.get("stopped")
+    if stopped == "budget":
+        return f", stopped by the time limit of {extra.get('time_budget_s'):g} s"
+    return ", stall stop" if stopped == "stall" else ""
+
+
 def _plan_summary(scn, n_vertices, result, exact) -> list[str]:
     """Table III-like lines: search space, best chromosome, length, time, optimum, ratio."""
     ga = result.method == "ga"
@@ -214,7 +223,8 @@ def _plan_summary(scn, n_vertices, result, exact) -> list[str]:
         first = result.extra.get("first_feasible_generation")
         rows.append(("First feasible / best generation",
                      f"{'-' if first is None else first} / {result.extra.get('best_generation')}"
-                     f" (of {result.extra.get('generations_run')})"))
+                     f" (of {result.extra.get('generations_run')}"
+                     + _stop_note(result.extra) + ")"))
     else:
         rows.append(("Path (nodes)", chrom))
         rows.append(("Path length (m)", f"{result.length:.4f}" if result.ok else "-"))
@@ -262,7 +272,7 @@ def _write_query_csv(path: str, rows: list[dict]) -> None:
 def _plan_queries(args, scn) -> int:
     """``gwac plan SCENE --queries FILE --out RESULTS``: every query on one prepared scene."""
     for flag, value in (("--start", args.start), ("--goal", args.goal), ("--plot", args.plot),
-                        ("--convergence", args.convergence)):
+                        ("--convergence", args.convergence), ("--time-limit", args.time_limit)):
         if value is not None:
             raise _Fail(f"{flag}: not with --queries (each query has its own start and goal)")
     if args.method == "ga":
@@ -330,6 +340,13 @@ def cmd_plan(args) -> int:
     method = args.method or scn.planner.method
     seed = _seed_of(args, scn)
     ga = _ga_overrides(args, scn)
+    limit = args.time_limit
+    if limit is not None:
+        if not (math.isfinite(limit) and limit > 0):
+            raise _Fail(f"--time-limit: must be a number of seconds > 0 (got {limit:g})")
+        if method != "ga":
+            raise _Fail("--time-limit: for --method ga only (the exact planner has no "
+                        "time budget)")
     _compile_notice(args)
     # The exact planner needs no matrices (it prunes the graph and tests segments lazily),
     # so large scenes plan fast; the GA works on A and B.
@@ -343,7 +360,8 @@ def cmd_plan(args) -> int:
         def progress(generation, best_fitness, _bar=bar):
             _bar.update(generation, f"best fitness {best_fitness:.4f}")
     try:
-        result = plan(scn, method, seed=seed, ga=ga, graph=graph, progress=progress)
+        result = plan(scn, method, seed=seed, ga=ga, graph=graph, progress=progress,
+                      time_budget_s=limit)
     finally:
         if bar is not None:
             bar.close()
@@ -376,7 +394,9 @@ def cmd_plan(args) -> int:
             print(f"{args.file}: no collision-free path from start to goal "
                   f"(the goal is unreachable among the enlarged obstacles)", file=sys.stderr)
         else:
-            print(f"{args.file}: the GA found no feasible path; the best infeasible "
+            when = (" within --time-limit" if result.extra.get("stopped") == "budget"
+                    else "")
+            print(f"{args.file}: the GA found no feasible path{when}; the best infeasible "
                   f"chromosome is reported", file=sys.stderr)
         return EXIT_NO_RESULT
     return EXIT_OK
@@ -617,10 +637,17 @@ def cmd_bench_run(args) -> int:
     if args.workers is not None and args.scheduler is not None:
         raise _Fail("--workers and --scheduler: give one of them (the scheduler's cluster "
                     "has its own workers)")
+    import sqlite3
+
     exp = load_experiment(args.experiment)
-    summary = run_experiment(exp, args.out, workers=args.workers, scheduler=args.scheduler,
-                             resume=args.resume, log=None if args.quiet else sys.stderr,
-                             progress=_progress_factory(args))
+    try:
+        summary = run_experiment(exp, args.out, workers=args.workers,
+                                 scheduler=args.scheduler, resume=args.resume,
+                                 log=None if args.quiet else sys.stderr,
+                                 progress=_progress_factory(args))
+    except sqlite3.Error as exc:  # the file went bad under us (disk full, I/O, locked)
+        raise _Fail(f"{args.out}: the results database failed: {exc} (the rows committed "
+                    f"so far are kept; --resume adds the rest)", status=1) from None
     _echo(args, f"wrote {args.out}: {len(summary.done) + len(summary.failed)} runs "
                 f"({len(summary.failed)} failed), {len(summary.resumed)} already there, "
                 f"{len(summary.skipped)} skipped")
@@ -704,6 +731,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="draw the GA's minimum and mean fitness per generation")
     p.add_argument("--quiet", action="store_true", help="no summary and no progress bar")
     _add_ga_flags(p)
+    p.add_argument("--time-limit", type=float, metavar="S", dest="time_limit",
+                   help="GA only: stop evolving after S seconds (graph build included) and "
+                        "report the best path so far")
 
     p = add("simulate", cmd_simulate,
             "plan, then drive the robot through the moving obstacles and audit the run")

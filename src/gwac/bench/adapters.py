@@ -13,6 +13,8 @@ returns a dict of metrics, the columns of the run's ``runs`` row:
   obstacles); peers' rows ``error`` (why gwac refused the peer's path, status
   ``invalid_path``) and their own numbers (``convert_time``; OMPL's ``budget``,
   ``iterations``, ``ompl_seed``, ``ompl_status``: :mod:`gwac.bench.peers.ompl`);
+  ``gwac-ga`` rows ``generations_run`` and ``stopped`` (``generations``, ``stall`` or
+  ``budget``: its time budget is what the run's limit leaves it, :func:`plan_ga`);
 * on-line rows also: ``arrival_time``, ``time_optimal_arrival`` and ``arrival_ratio``
   (:func:`gwac.evaluation.time_optimal_arrival` of the same path with the robot's speed
   limit raised to its top speed ``max_speed``: a lower bound for every strategy, so the ratio
@@ -28,7 +30,8 @@ Undefined values are NaN (stored as NULL). Here are ``gwac-exact``, ``gwac-ga``,
 ``{simulate: gwac | vo | gwac-steer | orca | wait}`` along the global path of any of them.
 A peer whose package is not installed is skipped with one line (:func:`skip_reason`), and
 so is ``orca`` without ``pyrvo``. The limit is enforced by the runner
-(:mod:`gwac.bench.runner`), not here.
+(:mod:`gwac.bench.runner`); the GA and OMPL's planners also get a budget from it here, so
+that they stop with their best path before the runner's kill.
 
 Examples
 --------
@@ -76,8 +79,8 @@ _GWAC_GLOBAL = ("gwac-exact", "gwac-ga")
 #: The global planners an on-line run may follow here (a peer when it is installed).
 _GLOBAL = (*_GWAC_GLOBAL, *PEERS)
 
-#: The share of an on-line run's limit that an OMPL global planner gets (less the set-up):
-#: the simulation and its audit need the rest.
+#: The share of an on-line run's limit that its global planner gets when it is OMPL's or the
+#: GA (less the set-up): the simulation and its audit need the rest.
 ONLINE_BUDGET_FRACTION = 0.4
 
 
@@ -144,7 +147,11 @@ def _global(problem: Problem, config, seed: int | None, time_limit_s: float,
         if config.planner == "gwac-exact":
             glob = exact
         else:
-            glob = plan(problem, "ga", seed=seed, ga=config.ga)
+            from .peers.ompl import budget
+
+            room = budget(time_limit_s, time.perf_counter() - started, None,
+                          fraction=ONLINE_BUDGET_FRACTION)
+            glob = plan(problem, "ga", seed=seed, ga=config.ga, time_budget_s=room)
         failed = None if glob.status == PlanStatus.OK else _static_row(glob, optimum)
         return glob, optimum, failed
     row, glob = _run_peer(problem, config, seed, time_limit_s, started,
@@ -186,7 +193,8 @@ def plan_exact(scn: Scenario, config, seed: int | None, time_limit_s: float) -> 
 
 
 def plan_ga(scn: Scenario, config, seed: int | None, time_limit_s: float) -> dict[str, Any]:
-    """``gwac-ga``: the genetic planner with the run's seed and GA settings.
+    """``gwac-ga``: the genetic planner with the run's seed and GA settings, its time
+    budget what the run's limit leaves it.
 
     Parameters
     ----------
@@ -197,17 +205,34 @@ def plan_ga(scn: Scenario, config, seed: int | None, time_limit_s: float) -> dic
     seed : int or None
         The GA's seed (None: the scene's ``planner.seed``).
     time_limit_s : float
-        The run's limit (enforced by the runner).
+        The run's limit: the GA's time budget (``gwac.plan``'s ``time_budget_s``) is
+        :data:`gwac.bench.peers.ompl.BUDGET_FRACTION` of it less the seconds spent here
+        before it starts (the exact optimum, the set-up), as an OMPL planner's; the rest
+        is the margin before the runner's kill.
 
     Returns
     -------
     dict
         The metrics of the module docstring; ``length_ratio`` against
-        :func:`gwac.plan` with ``"exact"`` (not counted in ``time``).
+        :func:`gwac.plan` with ``"exact"`` (computed first, not counted in ``time``);
+        ``generations_run`` and ``stopped`` (``generations``, ``stall`` or ``budget``:
+        :data:`gwac.planning.ga.planner.STOP_REASONS`). A GA stopped by its budget gives
+        its best chromosome so far, so its row is ``ok`` or ``infeasible``, not
+        ``time_limit``.
     """
+    from .peers.ompl import BUDGET_FRACTION, budget
+
+    started = time.perf_counter()
     problem = prepare(scn)
-    result = plan(problem, "ga", seed=seed, ga=config.ga)
-    return _static_row(result, _optimum(plan(problem, "exact")))
+    optimum = _optimum(plan(problem, "exact"))
+    room = budget(time_limit_s, time.perf_counter() - started, None,
+                  fraction=BUDGET_FRACTION)
+    result = plan(problem, "ga", seed=seed, ga=config.ga, time_budget_s=room)
+    row = _static_row(result, optimum)
+    # the budget itself is a timing (it varies from run to run), so it is not in the row
+    row.update(generations_run=int(result.extra["generations_run"]),
+               stopped=str(result.extra["stopped"]))
+    return row
 
 
 def plan_peer(scn: Scenario, config, seed: int | None, time_limit_s: float) -> dict[str, Any]:

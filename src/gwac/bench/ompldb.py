@@ -1,7 +1,8 @@
 """The results database of ``gwac bench``: SQLite in OMPL's benchmark layout.
 
 The tables are those that OMPL's ``scripts/ompl_benchmark_statistics.py`` creates (and that
-Planner Arena and ompl-benchmark-plotter read): ``experiments`` (one row per scene),
+Planner Arena reads; ompl-benchmark-plotter 0.1.0 does not run, see docs/bench.md):
+``experiments`` (one row per scene),
 ``plannerConfigs`` (one row per planner or strategy with its settings), ``runs`` (one row per
 run: ``experimentid``, ``plannerid`` and one typed column per metric, added when first
 given, as the script's ``ALTER TABLE runs ADD name type``), ``progress`` and ``enums``. gwac

@@ -107,9 +107,12 @@ def _warm() -> None:
     _WARM.append(True)
     try:
         from ..online.simulate import simulate
+        from ..planning.planner import plan
         from ..scenario.io import load_scenario
 
-        simulate(load_scenario("fig5"), method="exact")
+        fig5 = load_scenario("fig5")
+        simulate(fig5, method="exact")
+        plan(fig5, "ga")  # the GA's kernels too, or a GA run's budget pays for loading them
     except Exception:  # noqa: BLE001, S110 - only a speed-up; the runs report any failure
         pass
 

@@ -26,7 +26,10 @@ From there (paper Section III.B, steps 1-5):
    waiting place, or an obstacle that covers the path for good): maneuver around with a local
    Dijkstra over the surrounding static vertices and the obstacle's enlarged vertices, checked
    against static obstacles (:func:`gwac.geometry.segments_free`) and against the predicted
-   motion of all sensed obstacles; a detour may be combined with an acceleration or a wait;
+   motion of all sensed obstacles; a detour may be combined with an acceleration or a wait.
+   When no detour can be driven now, the robot stands one sensing period at a time while its
+   place stays safe for the next ``max(3 s, 10 periods)``, and gets clear at once (the move
+   that keeps the greatest clearance) when a threat will reach the place sooner;
 5. no conflict: cruise.
 
 The enlarged shape of a moving obstacle is the scenario's enlargement (``margin``, ``bbox`` or
@@ -217,6 +220,10 @@ def decide(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
     # Last resort: stand here for one sensing period if that is safe, and decide again.
     hold = np.array([[0.0, t0], [0.0, t0 + ctx.period]])
     t1, _, k1 = fm.first_hit(hold)
+    if k1 < 0 and allow_maneuver and not hold_safe:
+        # standing is safe for one period only: a threat reaches this place within ``look``.
+        # Get clear while moves with clearance still exist, not when the threat is here.
+        return _with_conflict(_keep_clear(ctx, t0, route, known, j), conflict, meets)
     if k1 < 0:
         ev = {"kind": EventKind.WAIT, "obstacle": j, "duration": float(ctx.period), "at": _pt(pos)}
         return Decision(DecisionKind.WAIT, route, hold, obstacle=j, speed=vc, until=t0 + ctx.period,

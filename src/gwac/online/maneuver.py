@@ -281,6 +281,8 @@ def _evade(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
                          ctx.tol)
     best = None
     plain = _in_slack_ring(ctx, pos, known, t0)
+    # a place safe for less than this after arrival leaves no time to get away from it
+    look = max(1.0, 10 * ctx.period)
     for i in np.flatnonzero(free):
         e = cand[i]
         d = float(np.hypot(*(e - pos)))
@@ -293,7 +295,7 @@ def _evade(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
         r = Route(np.vstack([pos, e, route.points[1:] if back[i] else route.points]))
         fm = forbidden_map(ctx, r, known, t0, plain)
         th, _, kh = fm.first_hit(np.array([[0.0, t0], [d, t_arr], [d, far]]))
-        if kh >= 0 and th <= t_arr + 2 * ctx.period:
+        if kh >= 0 and th <= t_arr + look:
             continue
         safe = min(th, far) - t_arr
         score = safe - 0.01 * d
@@ -322,31 +324,44 @@ def _keep_clear(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed
     """When no safe action exists: the move that keeps the greatest clearance.
 
     Candidates: standing still, and straight moves in 16 directions at a quarter, half and all
-    of ``max_speed`` (each then standing), static-free and in the world. Each is judged by its
-    smallest predicted distance to the raw shape of every sensed obstacle over the next
-    ``max(EVADE_HORIZON, 10 periods)`` seconds (constant-velocity prediction, exact per
-    obstacle: the relative motion is a straight segment, measured with shapely). Clearances
-    of ``margin`` or more count the same; among equals the move that ends nearest the route's
-    next vertex is taken (standing first on a tie). The robot moves for one sensing period and
-    decides again; the ``evade`` event carries the clearance it expects.
+    of ``max_speed``, each twice: a hop (1 s of motion, then standing) and a flight (moving for
+    the whole horizon, as the robot will if it keeps fleeing), static-free and in the world
+    for as long as they move. Each is judged by its smallest predicted distance to the raw
+    shape of every sensed obstacle over the next ``max(EVADE_HORIZON, 10 periods)`` seconds
+    (constant-velocity prediction, exact per obstacle: the relative motion is a straight
+    segment, measured with shapely). Clearances of ``margin`` plus one sensing period of
+    closing speed (``period * (max_speed + the fastest sensed speed)``) or more count the
+    same, so that a move that only just keeps the margin does not win over one that keeps
+    more; among equals the move whose hop ends nearest the route's next vertex is taken
+    (standing first on a tie). The robot moves for one sensing period and decides again; the
+    ``evade`` event carries the clearance it expects.
     """
     import shapely
 
     pos = route.points[0]
     H = max(EVADE_HORIZON, 10.0 * ctx.period)
     speeds = ctx.max_speed * np.array([0.25, 0.5, 1.0])
-    move = max(ctx.period, 1.0)  # seconds of motion of a candidate, then it stands
-    vel = np.vstack([np.zeros((1, 2)), np.concatenate([_DIRS16 * v for v in speeds])])
-    ends = pos + vel * move
-    ok = in_world(ends, ctx.world, ctx.tol)
+    hop = max(ctx.period, 1.0)  # seconds of motion of a hop, then it stands
+    fan = np.concatenate([_DIRS16 * v for v in speeds])
+    # each velocity twice: a hop (then standing) and a flight (moving for the whole horizon,
+    # as the robot will if it keeps fleeing)
+    vel = np.vstack([np.zeros((1, 2)), fan, fan])
+    move = np.concatenate([[hop], np.full(len(fan), hop), np.full(len(fan), H)])
+    reach_end = pos + vel * move[:, None]
+    ok = in_world(reach_end, ctx.world, ctx.tol)
     if ctx.static_packed.count:
         sel = np.flatnonzero(ok[1:]) + 1
-        ok[sel] = segments_free(np.repeat(pos[None, :], len(sel), axis=0), ends[sel],
+        ok[sel] = segments_free(np.repeat(pos[None, :], len(sel), axis=0), reach_end[sel],
                                 ctx.static_packed, ctx.tol)
     ok[0] = True
-    vel, ends = vel[ok], ends[ok]
+    vel, move = vel[ok], move[ok]
+    ends = pos + vel * hop
     clear = np.full(len(vel), np.inf)
-    reach = H * (ctx.max_speed + max((b.speed for b in known), default=0.0)) + ctx.margin
+    # clearances count up to the margin plus one sensing period of closing speed: a move that
+    # only just keeps the margin is lost to the next period's news
+    v_ob = max((b.speed for b in known), default=0.0)
+    cap = ctx.margin + ctx.period * (ctx.max_speed + v_ob)
+    reach = H * (ctx.max_speed + v_ob) + cap
     radius = [float(np.max(np.hypot(*b.shape.T))) for b in known]
     near_i = [i for i, b in enumerate(known) if math.dist(b.position(t0), pos) <= reach + radius[i]]
     near = [known[i] for i in near_i]
@@ -356,22 +371,22 @@ def _keep_clear(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed
         q0 = np.array([b.position(t0) for b in near])               # (k, 2)
         bv = np.array([b.v for b in near])                          # (k, 2)
         a = np.broadcast_to((pos - q0)[:, None, :], (len(near), len(vel), 2))
-        m = a + (vel[None, :, :] - bv[:, None, :]) * move
-        e = m - bv[:, None, :] * (H - move)
+        m = a + (vel[None, :, :] - bv[:, None, :]) * move[None, :, None]
+        e = m - bv[:, None, :] * (H - move)[None, :, None]
         polys = np.array([shapely.Polygon(b.shape) for b in near], dtype=object)
         seg1 = np.stack([a, m], axis=2)                             # (k, c, 2, 2)
         seg2 = np.stack([m, e], axis=2)
-        # Only a clearance below ``margin`` changes a candidate's score: a pair whose pieces
-        # stay farther than margin from the obstacle's reference disc (a lower bound of the
+        # Only a clearance below ``cap`` changes a candidate's score: a pair whose pieces
+        # stay farther than cap from the obstacle's reference disc (a lower bound of the
         # distance to its shape) needs no exact distance, except for the chosen candidate,
         # whose clearance is reported (all its pairs are measured below).
         rad = np.array([radius[i] for i in near_i])
         lb = np.minimum(_origin_dist(a, m), _origin_dist(m, e)) - rad[:, None]
         d = np.full((len(near), len(vel)), np.inf)
-        _exact_dist(d, lb < ctx.margin + 1e-6 * (1.0 + ctx.margin), seg1, seg2, polys)
+        _exact_dist(d, lb < cap + 1e-6 * (1.0 + cap), seg1, seg2, polys)
         clear = d.min(axis=0)
     nxt = route.points[1] if len(route.points) > 1 else pos
-    score = np.minimum(clear, ctx.margin)
+    score = np.minimum(clear, cap)
     togo = np.hypot(*(ends - nxt).T)
     best = int(np.lexsort((togo, -score))[0])
     if near:

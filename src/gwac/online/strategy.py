@@ -77,7 +77,7 @@ class GwacStrategy:
     """The paper's W/A C on-line phase (:func:`gwac.online.decide`), steering through crowds.
 
     Every decision is the paper's W/A C one unless the scene sets ``planner.dynamic.crowd``
-    (scenes made by ``gwac import-crowd`` set 10). The paper's rules reason about one
+    (scenes made by ``gwac import-crowd`` set 3). The paper's rules reason about one
     conflicting obstacle at a time (and one more threatening the waiting place); in a crowd --
     ``crowd`` or more moving obstacles within the robot's sensor range (their predicted
     reference points) -- the robot steers instead, one sensing period at a time, with
@@ -87,7 +87,8 @@ class GwacStrategy:
     is logged when it starts steering (``steering: true``, with the number ``sensed`` in
     range) and when it goes back to W/A C (first replanning, when the steering left the
     route's next vertex behind a static obstacle). The paper's scenes have at most 8 moving
-    obstacles, so they would not steer even with ``crowd: 10``.
+    obstacles, so they would not steer even with ``crowd: 10`` (with ``crowd: 3`` env1
+    would, at times).
 
     Parameters
     ----------

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import time
 from dataclasses import replace
 from typing import Any
 
@@ -11,7 +12,7 @@ from ..errors import OptionError
 from ..scenario.models import GAConfig, Scenario
 from ..scenario.problem import Problem, prepare
 from .exact import plan_exact, plan_exact_scenario
-from .ga.planner import plan_ga
+from .ga.planner import check_budget, plan_ga
 from .result import METHODS, PlanResult
 from .visibility import VisibilityGraph, build_visibility
 
@@ -26,6 +27,7 @@ def plan(
     ga: GAConfig | None = None,
     graph: VisibilityGraph | None = None,
     progress: Any = None,
+    time_budget_s: float | None = None,
 ) -> PlanResult:
     """Plan the global (static) path of a scenario.
 
@@ -44,12 +46,22 @@ def plan(
         builds no matrices (:func:`plan_exact_scenario`); the GA builds the graph.
     progress : callable, optional
         Called by the GA as ``progress(generation, best_fitness)`` after each generation.
+    time_budget_s : float, optional
+        The GA's time budget: wall seconds for this call (>= 0), building the graph
+        included; the GA stops once it is spent and returns its best path so far, with
+        ``extra["stopped"] == "budget"`` (:func:`gwac.planning.plan_ga`). The exact planner
+        has no budget: it checks the value and ignores it. None (default): no budget.
 
     Returns
     -------
     PlanResult
         Its ``status`` says whether a path was found; planning never raises for an
         unreachable goal. Its ``problem`` is the prepared problem.
+
+    Raises
+    ------
+    OptionError
+        An unknown method, or ``time_budget_s`` not a number >= 0.
 
     Examples
     --------
@@ -58,6 +70,8 @@ def plan(
     >>> r.status.value, r.vertices, round(r.length, 4)
     ('ok', (9, 10), 183.9837)
     """
+    called = time.perf_counter()
+    budget = check_budget(time_budget_s)
     problem = prepare(scenario)
     scn = problem.scenario
     method = method or scn.planner.method
@@ -67,10 +81,15 @@ def plan(
         result = plan_exact(graph) if graph is not None else plan_exact_scenario(problem)
         return result if result.problem is problem else replace(result, problem=problem)
     graph = graph if graph is not None else build_visibility(problem)
+    if budget is not None:  # what is left of it once the graph is built
+        budget = max(0.0, budget - (time.perf_counter() - called))
     result = plan_ga(
         graph,
         ga if ga is not None else scn.planner.ga,
         seed=normalize_seed(seed, scn.planner.seed),
         progress=progress,
+        time_budget_s=budget,
     )
+    if budget is not None:  # the budget asked for, not what was left of it
+        result = replace(result, extra={**result.extra, "time_budget_s": float(time_budget_s)})
     return result if result.problem is problem else replace(result, problem=problem)

@@ -50,6 +50,7 @@ from typing import Any
 import numpy as np
 
 from ..._rng import Seed, normalize_seed, seed_label
+from ...errors import OptionError
 from ...scenario.models import GAConfig
 from ..result import PlanResult, PlanStatus, result_from_nodes
 from ..visibility import VisibilityGraph, build_visibility_from
@@ -69,7 +70,8 @@ from .operators import (
     _repair,
 )
 
-__all__ = ["plan_ga", "GAProblem", "penalty", "OPERATOR_COUNTS"]
+__all__ = ["plan_ga", "GAProblem", "penalty", "check_budget", "OPERATOR_COUNTS",
+           "STOP_REASONS"]
 
 
 def penalty(graph: VisibilityGraph) -> float:
@@ -380,8 +382,63 @@ def _warm_up() -> None:
     _warm = True
 
 
+#: With a time budget the generations run in chunks, the clock read between them: a chunk
+#: lasts at most this share of the budget, or :data:`CHECK_EVERY_S`, whichever is smaller
+#: (sized from the measured seconds per generation, starting at one generation and growing
+#: at most :data:`CHUNK_GROWTH` times per chunk).
+CHECK_SHARE = 1 / 20
+#: The longest a chunk lasts between two looks at the clock, s.
+CHECK_EVERY_S = 0.05
+#: A chunk is at most this many times the previous one.
+CHUNK_GROWTH = 4
+
+#: The words of ``extra["stopped"]``: all generations run, a stall stop, the time budget.
+STOP_REASONS = ("generations", "stall", "budget")
+
+
+def check_budget(time_budget_s: Any, name: str = "time_budget_s") -> float | None:
+    """A time budget checked: None, or a number of seconds >= 0 (``inf``: no limit).
+
+    Parameters
+    ----------
+    time_budget_s : float or None
+        The value to check.
+    name : str, optional
+        The option's name in the message.
+
+    Returns
+    -------
+    float or None
+        ``float(time_budget_s)``, or None.
+
+    Raises
+    ------
+    OptionError
+        Not a number (a bool is not), NaN or negative.
+
+    Examples
+    --------
+    >>> check_budget(2), check_budget(None)
+    (2.0, None)
+    >>> check_budget(-1)
+    Traceback (most recent call last):
+    ...
+    gwac.errors.OptionError: time_budget_s: must be a number of seconds >= 0 (got -1)
+    """
+    if time_budget_s is None:
+        return None
+    ok = isinstance(time_budget_s, (int, float, np.integer, np.floating)) and not isinstance(
+        time_budget_s, (bool, np.bool_))
+    if not ok or math.isnan(time_budget_s) or time_budget_s < 0:
+        raise OptionError(f"{name}: must be a number of seconds >= 0 (got {time_budget_s!r})")
+    return float(time_budget_s)
+
+
 def _run(prob: GAProblem, config: GAConfig, seed: int | np.random.Generator,
-         progress, variant: int = DEFAULT_VARIANT) -> dict[str, Any]:
+         progress, variant: int = DEFAULT_VARIANT,
+         deadline: tuple[float, float] | None = None) -> dict[str, Any]:
+    """Evolve; ``deadline`` (``perf_counter`` time to stop by, seconds between two looks at
+    the clock) or None for no time budget."""
     rng = np.random.default_rng(seed)  # a Generator is used as it is
     N = int(config.population)
     M = prob.n + 2
@@ -400,23 +457,44 @@ def _run(prob: GAProblem, config: GAConfig, seed: int | np.random.Generator,
     hist_mean[0] = fit.mean()
     state = np.array([0, 0, 0 if feas.any() else -1, 0], dtype=np.int64)
     stall = int(config.stall_generations or 0)
-    # Passing the Generator into compiled code costs ~0.1 ms, so without a progress
-    # callback all generations run in one call.
-    chunk = 1 if progress is not None else G
-    while state[0] < G and not state[3]:
+
+    def evolve(n_gens: int) -> None:
         prob.buf = _evolve(
-            rng, chunk, state, hist_min, hist_mean, stall, P, plen, fit, feas, rates,
+            rng, n_gens, state, hist_min, hist_mean, stall, P, plen, fit, feas, rates,
             prob.genes, prob.A, prob.B, prob.pi, prob.nodes, prob.obstacle, prob.n_vertices,
             prob.V, prob.off, prob.bb, prob.tol, prob.cache_off, prob.cache_len,
             prob.cache_lvl, prob.buf, prob.used, prob.counts, variant)
         if progress is not None:
             progress(int(state[0]), float(fit[0]))
+
+    if deadline is None:
+        # Passing the Generator into compiled code costs ~0.1 ms, so without a progress
+        # callback all generations run in one call.
+        chunk = 1 if progress is not None else G
+        while state[0] < G and not state[3]:
+            evolve(chunk)
+    else:
+        # The same generations (one Generator, drawn in the same order) in chunks, the clock
+        # read between them; a progress callback keeps chunks of one generation.
+        stop_at, every = deadline
+        chunk = 1
+        now = time.perf_counter()
+        while state[0] < G and not state[3] and now < stop_at:
+            done = int(state[0])
+            evolve(min(chunk, G - done))
+            then, now = now, time.perf_counter()
+            ran = int(state[0]) - done
+            if progress is None and ran > 0:
+                per_gen = max((now - then) / ran, 1e-9)
+                room = min(every, stop_at - now)
+                chunk = max(1, min(CHUNK_GROWTH * chunk, int(room / per_gen)))
     gen = int(state[0])
     best_gen = int(state[1])
     first_feasible = None if state[2] < 0 else int(state[2])
     hist_min = hist_min[: gen + 1].tolist()
     hist_mean = hist_mean[: gen + 1].tolist()
     i = int(np.argmin(fit))
+    stopped = "stall" if state[3] else ("generations" if gen >= G else "budget")
     return {
         "chromosome": P[i, : plen[i]].tolist(),
         "fitness": float(fit[i]),
@@ -425,11 +503,13 @@ def _run(prob: GAProblem, config: GAConfig, seed: int | np.random.Generator,
         "first_feasible_generation": first_feasible,
         "best_generation": best_gen,
         "generations_run": gen,
+        "stopped": stopped,
     }
 
 
 def plan_ga(graph: VisibilityGraph, config: GAConfig, seed: Seed = 0,
-            progress=None, *, variant: int = DEFAULT_VARIANT) -> PlanResult:
+            progress=None, *, variant: int = DEFAULT_VARIANT,
+            time_budget_s: float | None = None) -> PlanResult:
     """Plan with the paper's genetic algorithm.
 
     Parameters
@@ -445,6 +525,15 @@ def plan_ga(graph: VisibilityGraph, config: GAConfig, seed: Seed = 0,
         ``progress(generation, best_fitness)``, called after each generation.
     variant : int
         Kernel variant bits (:data:`DEFAULT_VARIANT`, the one used; others for benchmarks).
+    time_budget_s : float, optional
+        Wall seconds for this call (>= 0; ``inf`` for no limit). The clock starts when the
+        call starts (the first call in a process loads the compiled code within it, then
+        the arrays are prepared and the initial population drawn); the GA stops evolving
+        once the budget is spent and returns the best chromosome so far, which may be the
+        initial population's best (``generations_run`` 0). The clock is read between chunks
+        of generations (at most 1/20 of the budget or 50 ms apart), so the call may overrun
+        the budget by about that much. Until the budget stops it, a run gives exactly the
+        generations and result it gives without one. None (default): no budget.
 
     Returns
     -------
@@ -454,7 +543,15 @@ def plan_ga(graph: VisibilityGraph, config: GAConfig, seed: Seed = 0,
         ``mean`` fitness of the population per generation, index 0 being the initial
         population; infeasible fitness values include the penalty), ``penalty``,
         ``first_feasible_generation`` (None if never), ``best_generation``,
-        ``generations_run``, ``seed`` and ``operator_counts``.
+        ``generations_run``, ``stopped`` (why the GA stopped, one of
+        :data:`STOP_REASONS`: ``generations`` all of them run, ``stall`` the stall stop,
+        ``budget`` the time budget), ``time_budget_s`` (None without one), ``seed`` and
+        ``operator_counts``.
+
+    Raises
+    ------
+    OptionError
+        ``time_budget_s`` not a number >= 0 (:func:`check_budget`).
 
     Examples
     --------
@@ -464,11 +561,16 @@ def plan_ga(graph: VisibilityGraph, config: GAConfig, seed: Seed = 0,
     >>> r.status.value, r.vertices, round(r.length, 4)
     ('ok', (9, 10), 183.9837)
     """
+    budget = check_budget(time_budget_s)
+    called = time.perf_counter()
     _warm_up()
     t0 = time.perf_counter()
     prob = GAProblem(graph)
     seed = normalize_seed(seed)
-    out = _run(prob, config, seed, progress, variant)
+    deadline = None
+    if budget is not None:
+        deadline = (called + budget, min(CHECK_SHARE * budget, CHECK_EVERY_S))
+    out = _run(prob, config, seed, progress, variant, deadline)
     dt = time.perf_counter() - t0
     ok = out["feasible"]
     status = PlanStatus.OK if ok else PlanStatus.INFEASIBLE
@@ -479,5 +581,6 @@ def plan_ga(graph: VisibilityGraph, config: GAConfig, seed: Seed = 0,
         history=out["history"], penalty=prob.pi,
         first_feasible_generation=out["first_feasible_generation"],
         best_generation=out["best_generation"], generations_run=out["generations_run"],
-        seed=seed_label(seed), operator_counts=counts, problem=graph.problem,
+        stopped=out["stopped"], time_budget_s=budget, seed=seed_label(seed),
+        operator_counts=counts, problem=graph.problem,
     )
