@@ -613,6 +613,17 @@ def source_digest() -> str:
     return h.hexdigest()[:12]
 
 
+def _crowd_value(text: str):
+    """``--crowd``: an integer >= 1 or ``never`` (the scenario format's rule)."""
+    from gwac.scenario.models import crowd_threshold
+
+    try:
+        return "never" if text == "never" else crowd_threshold(int(text))
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1 or never, got {text!r}") \
+            from exc
+
+
 def main(argv: list[str] | None = None) -> int:
     global CROWD
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
@@ -626,14 +637,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", metavar="OUT", help="write every per-run row to OUT")
     ap.add_argument("--save-worst", metavar="DIR",
                     help="write the scenes of the worst gwac runs to DIR (JSON)")
-    ap.add_argument("--crowd", metavar="N", default=None,
+    ap.add_argument("--crowd", metavar="N", default=None, type=_crowd_value,
                     help=f"planner.dynamic.crowd of every scene: an integer >= 1 or never "
                          f"(default {CROWD})")
     ap.add_argument("--report", metavar="ROWS",
                     help="print the tables of a --json file again (no runs)")
     args = ap.parse_args(argv)
     if args.crowd is not None:
-        CROWD = args.crowd if args.crowd == "never" else int(args.crowd)
+        CROWD = args.crowd
     runs = 2 if args.quick else args.runs
     strategies = [s for s in args.strategies.split(",") if s]
     if args.report:

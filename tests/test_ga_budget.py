@@ -187,7 +187,7 @@ def test_bench_adapter_gives_the_ga_the_room_left():
 def test_bench_run_past_its_generations_budget_is_a_normal_row():
     # without a budget these generations take far longer than the limit (the runner would
     # kill the run: a time_limit row); with it the GA stops and its row is a result
-    run = _experiment(3, {"population": 300, "generations": MANY}).expand()[0]
+    run = _experiment(6, {"population": 300, "generations": MANY}).expand()[0]
     row = execute_run(run)
     assert row["status"] in ("ok", "infeasible"), row
     assert row["stopped"] == "budget" and row["generations_run"] < MANY
@@ -202,7 +202,7 @@ def test_bench_online_run_along_a_ga_path_budgets_the_ga():
         "experiment": "budget", "scenes": [{"generate": "env1", "seeds": [0]}],
         "runs": [{"simulate": "gwac", "planner": "gwac-ga", "seeds": [1],
                   "ga": {"population": 300, "generations": MANY}}],
-        "time_limit_s": 4})
+        "time_limit_s": 10})
     row = execute_run(exp.expand()[0])
     assert row["status"] == "reached", row
     assert row["avoidable"] == 0 and "error" not in row

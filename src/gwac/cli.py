@@ -14,7 +14,9 @@ import json
 import math
 import re
 import sys
+import time
 from collections.abc import Callable, Sequence
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -24,6 +26,7 @@ from .errors import GwacError, OptionError, ScenarioError
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
 EXIT_NO_RESULT = 3
+EXIT_FAILED = 1
 #: the output pipe was closed by its reader (128 + SIGPIPE, as a shell reports it)
 EXIT_BROKEN_PIPE = 141
 
@@ -349,8 +352,11 @@ def cmd_plan(args) -> int:
                         "time budget)")
     _compile_notice(args)
     # The exact planner needs no matrices (it prunes the graph and tests segments lazily),
-    # so large scenes plan fast; the GA works on A and B.
+    # so large scenes plan fast; the GA works on A and B. --time-limit counts the graph's
+    # construction too.
+    called = time.perf_counter()
     graph = build_visibility(scn) if method == "ga" else None
+    room = None if limit is None else max(0.0, limit - (time.perf_counter() - called))
     progress = None
     bar = None
     maker = _progress_factory(args)
@@ -361,7 +367,9 @@ def cmd_plan(args) -> int:
             _bar.update(generation, f"best fitness {best_fitness:.4f}")
     try:
         result = plan(scn, method, seed=seed, ga=ga, graph=graph, progress=progress,
-                      time_budget_s=limit)
+                      time_budget_s=room)
+        if limit is not None:  # the limit asked for, not what was left of it
+            result = replace(result, extra={**result.extra, "time_budget_s": float(limit)})
     finally:
         if bar is not None:
             bar.close()
@@ -647,7 +655,7 @@ def cmd_bench_run(args) -> int:
                                  progress=_progress_factory(args))
     except sqlite3.Error as exc:  # the file went bad under us (disk full, I/O, locked)
         raise _Fail(f"{args.out}: the results database failed: {exc} (the rows committed "
-                    f"so far are kept; --resume adds the rest)", status=1) from None
+                    f"so far are kept; --resume adds the rest)", status=EXIT_FAILED) from None
     _echo(args, f"wrote {args.out}: {len(summary.done) + len(summary.failed)} runs "
                 f"({len(summary.failed)} failed), {len(summary.resumed)} already there, "
                 f"{len(summary.skipped)} skipped")

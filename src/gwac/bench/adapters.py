@@ -205,10 +205,11 @@ def plan_ga(scn: Scenario, config, seed: int | None, time_limit_s: float) -> dic
     seed : int or None
         The GA's seed (None: the scene's ``planner.seed``).
     time_limit_s : float
-        The run's limit: the GA's time budget (``gwac.plan``'s ``time_budget_s``) is
+        What the runner leaves of the run's limit once the scene is built: the GA's time
+        budget (``gwac.plan``'s ``time_budget_s``) is
         :data:`gwac.bench.peers.ompl.BUDGET_FRACTION` of it less the seconds spent here
-        before it starts (the exact optimum, the set-up), as an OMPL planner's; the rest
-        is the margin before the runner's kill.
+        before the GA starts (preparing the scene, the exact optimum), as an OMPL
+        planner's; the rest is the margin before the runner's kill.
 
     Returns
     -------

@@ -430,7 +430,8 @@ def check_budget(time_budget_s: Any, name: str = "time_budget_s") -> float | Non
     ok = isinstance(time_budget_s, (int, float, np.integer, np.floating)) and not isinstance(
         time_budget_s, (bool, np.bool_))
     if not ok or math.isnan(time_budget_s) or time_budget_s < 0:
-        raise OptionError(f"{name}: must be a number of seconds >= 0 (got {time_budget_s!r})")
+        got = f"{float(time_budget_s):g}" if ok else repr(time_budget_s)
+        raise OptionError(f"{name}: must be a number of seconds >= 0 (got {got})")
     return float(time_budget_s)
 
 
@@ -531,9 +532,10 @@ def plan_ga(graph: VisibilityGraph, config: GAConfig, seed: Seed = 0,
         the arrays are prepared and the initial population drawn); the GA stops evolving
         once the budget is spent and returns the best chromosome so far, which may be the
         initial population's best (``generations_run`` 0). The clock is read between chunks
-        of generations (at most 1/20 of the budget or 50 ms apart), so the call may overrun
-        the budget by about that much. Until the budget stops it, a run gives exactly the
-        generations and result it gives without one. None (default): no budget.
+        of generations (at most 1/20 of the budget or 50 ms apart, or one generation when a
+        generation takes longer), so the call may overrun the budget by about that much.
+        Until the budget stops it, a run gives exactly the generations and result it gives
+        without one. None (default): no budget.
 
     Returns
     -------
