@@ -23,6 +23,8 @@ from __future__ import annotations
 
 import argparse
 import csv
+import os
+import signal
 import sqlite3
 import statistics
 import subprocess
@@ -84,13 +86,22 @@ def main(argv: list[str] | None = None) -> int:
     db = args.out / "results.db"
     db.unlink(missing_ok=True)
     start = time.perf_counter()
+    # the run in its own process group, which goes with this script: a stopped script must
+    # not leave a client (and its cluster) writing the database behind it
     child = subprocess.Popen([args.gwac, "bench", "run", str(exp_file), "--out", str(db),
-                              "--workers", str(args.workers), "--quiet"])
+                              "--workers", str(args.workers), "--quiet"],
+                             start_new_session=True)
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
     proc = psutil.Process(child.pid)
     samples: list[tuple[float, float, int]] = []
-    while child.poll() is None:
-        samples.append((time.perf_counter() - start, _tree_rss(proc), _rows(db)))
-        time.sleep(args.sample)
+    try:
+        while child.poll() is None:
+            samples.append((time.perf_counter() - start, _tree_rss(proc), _rows(db)))
+            time.sleep(args.sample)
+    finally:
+        if child.poll() is None:
+            os.killpg(child.pid, signal.SIGTERM)
+            child.wait()
     wall = time.perf_counter() - start
     with (args.out / "memory.csv").open("w", newline="") as f:
         w = csv.writer(f)

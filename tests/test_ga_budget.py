@@ -93,8 +93,10 @@ def test_no_feasible_path_within_the_budget_is_a_status_not_an_error():
     r = plan_ga(graph, GAConfig(population=4, generations=MANY), seed=0, time_budget_s=0.0)
     assert r.extra["generations_run"] == 0 and r.extra["stopped"] == "budget"
     best = plan_ga(graph, GAConfig(population=4, generations=1), seed=0)
-    if r.status is gwac.PlanStatus.INFEASIBLE:  # the initial population's best
-        assert r.length == math.inf and r.extra["first_feasible_generation"] is None
+    # env2's initial population of 4 (seed 0) has no feasible chromosome: the result is the
+    # status infeasible with the best infeasible one, not an exception
+    assert r.status is gwac.PlanStatus.INFEASIBLE
+    assert r.length == math.inf and r.extra["first_feasible_generation"] is None
     assert r.extra["history"]["min"][0] == best.extra["history"]["min"][0]
 
 
