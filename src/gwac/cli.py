@@ -16,7 +16,6 @@ import re
 import sys
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -356,7 +355,6 @@ def cmd_plan(args) -> int:
     # construction too.
     called = time.perf_counter()
     graph = build_visibility(scn) if method == "ga" else None
-    room = None if limit is None else max(0.0, limit - (time.perf_counter() - called))
     progress = None
     bar = None
     maker = _progress_factory(args)
@@ -367,9 +365,7 @@ def cmd_plan(args) -> int:
             _bar.update(generation, f"best fitness {best_fitness:.4f}")
     try:
         result = plan(scn, method, seed=seed, ga=ga, graph=graph, progress=progress,
-                      time_budget_s=room)
-        if limit is not None:  # the limit asked for, not what was left of it
-            result = replace(result, extra={**result.extra, "time_budget_s": float(limit)})
+                      time_budget_s=limit, budget_from=called)
     finally:
         if bar is not None:
             bar.close()

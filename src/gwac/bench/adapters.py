@@ -137,6 +137,17 @@ def _run_peer(problem: Problem, config, seed: int | None, time_limit_s: float,
     return row, result
 
 
+def _run_ga(problem: Problem, config, seed: int | None, time_limit_s: float,
+            started: float, fraction: float | None) -> PlanResult:
+    """The GA with the room the run's limit leaves it, as an OMPL peer gets
+    (:func:`_run_peer`; ``fraction`` None: the static share)."""
+    from .peers.ompl import BUDGET_FRACTION, budget
+
+    room = budget(time_limit_s, time.perf_counter() - started, None,
+                  fraction=BUDGET_FRACTION if fraction is None else fraction)
+    return plan(problem, "ga", seed=seed, ga=config.ga, time_budget_s=room)
+
+
 def _global(problem: Problem, config, seed: int | None, time_limit_s: float,
             started: float) -> tuple[PlanResult | None, float, dict[str, Any] | None]:
     """The global plan of an on-line run, the scene's exact optimum, and the global
@@ -147,11 +158,8 @@ def _global(problem: Problem, config, seed: int | None, time_limit_s: float,
         if config.planner == "gwac-exact":
             glob = exact
         else:
-            from .peers.ompl import budget
-
-            room = budget(time_limit_s, time.perf_counter() - started, None,
-                          fraction=ONLINE_BUDGET_FRACTION)
-            glob = plan(problem, "ga", seed=seed, ga=config.ga, time_budget_s=room)
+            glob = _run_ga(problem, config, seed, time_limit_s, started,
+                           ONLINE_BUDGET_FRACTION)
         failed = None if glob.status == PlanStatus.OK else _static_row(glob, optimum)
         return glob, optimum, failed
     row, glob = _run_peer(problem, config, seed, time_limit_s, started,
@@ -221,14 +229,10 @@ def plan_ga(scn: Scenario, config, seed: int | None, time_limit_s: float) -> dic
         its best chromosome so far, so its row is ``ok`` or ``infeasible``, not
         ``time_limit``.
     """
-    from .peers.ompl import BUDGET_FRACTION, budget
-
     started = time.perf_counter()
     problem = prepare(scn)
     optimum = _optimum(plan(problem, "exact"))
-    room = budget(time_limit_s, time.perf_counter() - started, None,
-                  fraction=BUDGET_FRACTION)
-    result = plan(problem, "ga", seed=seed, ga=config.ga, time_budget_s=room)
+    result = _run_ga(problem, config, seed, time_limit_s, started, None)
     row = _static_row(result, optimum)
     # the budget itself is a timing (it varies from run to run), so it is not in the row
     row.update(generations_run=int(result.extra["generations_run"]),

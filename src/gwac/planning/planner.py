@@ -28,6 +28,7 @@ def plan(
     graph: VisibilityGraph | None = None,
     progress: Any = None,
     time_budget_s: float | None = None,
+    budget_from: float | None = None,
 ) -> PlanResult:
     """Plan the global (static) path of a scenario.
 
@@ -51,6 +52,9 @@ def plan(
         included; the GA stops once it is spent and returns its best path so far, with
         ``extra["stopped"] == "budget"`` (:func:`gwac.planning.plan_ga`). The exact planner
         has no budget: it checks the value and ignores it. None (default): no budget.
+    budget_from : float, optional
+        The ``time.perf_counter()`` instant the budget counts from (default: this call), for
+        a caller that built ``graph`` itself and wants that counted too.
 
     Returns
     -------
@@ -70,7 +74,7 @@ def plan(
     >>> r.status.value, r.vertices, round(r.length, 4)
     ('ok', (9, 10), 183.9837)
     """
-    called = time.perf_counter()
+    called = time.perf_counter() if budget_from is None else float(budget_from)
     budget = check_budget(time_budget_s)
     problem = prepare(scenario)
     scn = problem.scenario
