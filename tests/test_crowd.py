@@ -629,11 +629,11 @@ def test_template_gives_world_static_obstacles_margin_and_robot():
 
 def test_an_imported_crowd_steers_unless_its_template_says_otherwise():
     plain = crowd_scenario("zara01", start=(1, 6), goal=(14, 6), t_from=200, t_to=210)
-    assert plain.planner.dynamic.crowd == CROWD_DEFAULTS["crowd"] == 3
+    assert plain.planner.dynamic.crowd == CROWD_DEFAULTS["crowd"] == 2
     tpl = load_scenario("env1")  # no crowd key: the format's default, never
     assert tpl.planner.dynamic.crowd == "never"
     assert crowd_scenario("zara01", template=tpl, t_from=200, t_to=210,
-                          start=(3, 3)).planner.dynamic.crowd == 3
+                          start=(3, 3)).planner.dynamic.crowd == CROWD_DEFAULTS["crowd"]
     d = tpl.model_dump()
     for setting in ("never", 4):
         d["planner"]["dynamic"]["crowd"] = setting

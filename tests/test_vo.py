@@ -384,3 +384,74 @@ def test_with_foresight_the_choice_is_free_that_long_when_a_free_one_is(obs, hea
     long_free = free & _brute_free(pos, cands, known, polys, 0.5 * step + 1e-9, F)
     if long_free.any():
         assert _brute_free(pos, v[None, :], known, polys, -1e-7, F)[0], (v, d.kind)
+
+
+# -- the clearance buffer of the gwac strategy's crowd steering ------------------------------
+
+HEXAGON = [[0.25 / math.cos(math.pi / 6) * math.cos(a), 0.25 / math.cos(math.pi / 6) * math.sin(a)]
+           for a in np.arange(6) * math.pi / 3]
+
+
+def _chosen_velocity(d, pos):
+    (_, t0), (s1, t1) = d.knots[0], d.knots[1]
+    return (d.route.point_at(s1) - np.asarray(pos, float)) / (t1 - t0)
+
+
+def test_the_buffer_passes_a_person_with_room_to_spare():
+    # a person walking head-on 0.6 m beside the robot's line: straight ahead is free, 0.05 m
+    # outside the enlarged shape (apothem 0.25 + margin 0.3)
+    pos, target = np.array([50.0, 50.0]), np.array([80.0, 50.0])
+    dyn = [mover([53.0, 50.6], [-1.0, 0.0], shape=HEXAGON)]
+    scn = scene(dyn, start=pos.tolist(), goal=target.tolist(), margin=0.3, enlarge="offset",
+                max_speed=2.0)
+    ctx = DynamicContext.from_problem(scn)
+    known = _sensed(scn)
+    plain = VOStrategy(ctx)
+    kept = VOStrategy(ctx, buffer=0.1, buffer_horizon=1.5)
+    route = Route([pos, target])
+    a, b = plain.decide(0.0, route, known), kept.decide(0.0, route, known)
+    va, vb = _chosen_velocity(a, pos), _chosen_velocity(b, pos)
+    assert a.kind == "cruise" and b.kind in ("cruise", "accelerate")
+    assert np.allclose(va, [scn.robot.speed, 0.0])  # the plain one goes straight at it
+    # independently (shapely): the closest approach over 1.5 s, robot and person moving
+    hull = shapely.Polygon(enlarge_polygon(np.asarray(HEXAGON), 0.3, "offset")).convex_hull
+
+    def closest(v):
+        tau = np.linspace(0.0, 1.5, 301)
+        rel = (pos - known[0].q)[None, :] + (v - known[0].v)[None, :] * tau[:, None]
+        return min(hull.exterior.distance(shapely.Point(p)) for p in rel)
+
+    assert closest(va) < 0.06
+    assert closest(vb) >= 0.1 - 1e-6
+    # at no more than the buffer's cost in progress (2 m/s per m, 0.1 m: 0.2 m/s)
+    u = (target - pos) / np.hypot(*(target - pos))
+    assert min(vb @ u, scn.robot.speed) >= min(va @ u, scn.robot.speed) - 0.2 - 1e-9
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(obs=st.lists(obstacle, min_size=1, max_size=8), heading=st.floats(0, 2 * math.pi),
+       buffer=st.sampled_from([0.05, 0.1, 0.3]), cost=st.sampled_from([0.5, 2.0, 10.0]))
+def test_with_a_buffer_the_choice_is_free_and_best_after_the_buffer_cost(obs, heading, buffer,
+                                                                         cost):
+    pos = np.array([50.0, 50.0])
+    target = pos + 30.0 * np.array([math.cos(heading), math.sin(heading)])
+    dyn = [mover([50 + x, 50 + y], [vx, vy], shape=(np.array(SQ) * s).tolist())
+           for x, y, vx, vy, s in obs]
+    scn = scene(dyn, start=pos.tolist(), goal=target.tolist(), margin=0.4, enlarge="offset")
+    vo = VOStrategy(DynamicContext.from_problem(scn), buffer=buffer, buffer_cost=cost)
+    known = [Sensed(k, 0.0, np.array([50 + x, 50 + y]), np.array([vx, vy]),
+                    np.asarray(dyn[k]["shape"], float)) for k, (x, y, vx, vy, _) in enumerate(obs)]
+    d = vo.decide(0.0, Route([pos, target]), known)
+    free = vo.last["free"]
+    if not free.any():
+        return
+    i = vo.last["chosen"]
+    assert free[i]
+    # the score of every free candidate, from the gaps of all of them (no pruning)
+    V = vo.last["velocities"]
+    u = (target - pos) / np.hypot(*(target - pos))
+    progress = np.minimum(V @ u, scn.robot.speed)
+    g = vo.gaps(0.0, pos, V, known, horizon=vo.buffer_horizon)
+    score = progress - cost * (buffer - np.minimum(g, buffer))
+    assert score[i] == pytest.approx(score[free].max(), abs=1e-6)
+    assert np.allclose(_chosen_velocity(d, pos), V[i])

@@ -2895,4 +2895,4 @@ planner:
     repair: {generation: 0.85, individual: 0.8}
     gene_inversion: {generation: 0.1, individual: 0.05}
     block_inversion: {generation: 0.05, individual: 0.5}
-  dynamic: {trap_wait: 3.0, sensing_period: 0.1, speed_step: 0.1, timeout_s: 60.0, crowd: 3}
+  dynamic: {trap_wait: 3.0, sensing_period: 0.1, speed_step: 0.1, timeout_s: 60.0, crowd: 2}

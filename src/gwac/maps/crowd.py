@@ -71,7 +71,7 @@ __all__ = ["Crowd", "CrowdWindow", "load_crowd", "crowd_scenario", "body_polygon
 CROWD_DEFAULTS: dict[str, Any] = {"speed": 1.0, "max_speed": 2.0, "sensor_range": 6.0,
                                   "margin": 0.3, "enlarge": "offset", "method": "exact",
                                   "timeout_s": 600.0, "radius": 0.25, "dt": 0.4, "sides": 8,
-                                  "crowd": 3}
+                                  "crowd": 2}
 
 #: World padding around the data's bounding box (m)
 PAD = 1.0
@@ -599,7 +599,7 @@ def crowd_scenario(crowd: Crowd | CrowdWindow | str | Path, *, start=None, goal=
         template's or the defaults (1.0; 2.0 or ``speed`` if faster; 6.0).
     timeout_s : float, optional
         ``planner.dynamic.timeout_s`` (default: the template's, else 600). The scene also
-        gets ``planner.dynamic.crowd: 3`` (the ``gwac`` strategy steers through the crowd,
+        gets ``planner.dynamic.crowd: 2`` (the ``gwac`` strategy steers through the crowd,
         :class:`gwac.online.strategy.GwacStrategy`) unless the template sets ``crowd``.
     name : str, optional
         The scene's name (default: the recording's name and the window).

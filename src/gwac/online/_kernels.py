@@ -327,3 +327,73 @@ def _start_windows(polys, cnt, bb, s_lo, s_hi, s_w, inv_v, maxv):
             out[q, 1] = hi
             out[q, 2] = top
     return out
+
+
+@njit(cache=True)
+def min_gaps(N, C, rows, r0, u, V, move, taus):
+    """Smallest gap of each candidate velocity to the sensed obstacles' enlarged hulls.
+
+    The kernel of :meth:`gwac.online.vo.VOStrategy.gaps`: candidate ``i`` has moved
+    ``V[i] * move[i, s]`` at instant ``taus[s]``, obstacle ``m`` (table row ``rows[m]``, robot
+    at ``r0[m]`` relative to its reference point at the start) has moved ``u[m] * taus[s]``;
+    the gap is the largest signed distance ``n . r - c`` over the hull's sides (padding sides,
+    ``n = 0``, are skipped), and the result the smallest over instants and obstacles
+    (``inf`` when there are none).
+
+    Parameters
+    ----------
+    N : numpy.ndarray, shape (E, R, 2)
+        Outward unit normals of the padded half-plane table.
+    C : numpy.ndarray, shape (E, R)
+        Their offsets.
+    rows : numpy.ndarray of int, shape (M,)
+        Table rows of the obstacles.
+    r0 : numpy.ndarray, shape (M, 2)
+        The robot relative to each obstacle's reference point now.
+    u : numpy.ndarray, shape (M, 2)
+        The obstacles' velocities.
+    V : numpy.ndarray, shape (n, 2)
+        The candidate velocities.
+    move : numpy.ndarray, shape (n, S)
+        Seconds each candidate has moved by each instant.
+    taus : numpy.ndarray, shape (S,)
+        The instants, seconds from now.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,)
+    """
+    n = V.shape[0]
+    S = taus.shape[0]
+    M = rows.shape[0]
+    E = N.shape[0]
+    A = np.empty((M, E))
+    NU = np.empty((M, E))
+    real = np.zeros((M, E), dtype=np.bool_)
+    for m in range(M):
+        r = rows[m]
+        for e in range(E):
+            nx = N[e, r, 0]
+            ny = N[e, r, 1]
+            real[m, e] = nx != 0.0 or ny != 0.0
+            A[m, e] = nx * r0[m, 0] + ny * r0[m, 1] - C[e, r]
+            NU[m, e] = nx * u[m, 0] + ny * u[m, 1]
+    out = np.full(n, np.inf)
+    for i in range(n):
+        lo = np.inf
+        for s in range(S):
+            dx = V[i, 0] * move[i, s]
+            dy = V[i, 1] * move[i, s]
+            tau = taus[s]
+            for m in range(M):
+                r = rows[m]
+                best = -np.inf
+                for e in range(E):
+                    if real[m, e]:
+                        g = A[m, e] + (N[e, r, 0] * dx + N[e, r, 1] * dy) - tau * NU[m, e]
+                        if g > best:
+                            best = g
+                if best < lo:
+                    lo = best
+        out[i] = lo
+    return out

@@ -38,7 +38,17 @@ from .decision import Decision, _pt
 from .kinds import DecisionKind, EventKind
 from .route import Route, Sensed
 
-__all__ = ["Strategy", "GwacStrategy", "SteerStrategy", "STRATEGIES", "make_strategy"]
+__all__ = ["Strategy", "GwacStrategy", "SteerStrategy", "STRATEGIES", "STEER_BUFFER",
+           "make_strategy"]
+
+#: the clearance buffer of the ``gwac`` strategy's steering in a crowd
+#: (:class:`~gwac.online.vo.VOStrategy`'s ``buffer`` options): of the free velocities, one
+#: that comes within 0.1 m of an obstacle's enlarged shape in the next 0.5 s gives up 2 m/s
+#: of progress per metre it falls short (at most 0.2 m/s), and the clearance-keeping evade
+#: counts clearance up to 0.1 m beyond the bare margin. Without it the steering took the
+#: free velocity that passed closest, and a person who turned (seen one sensing period
+#: late) stepped into the margin (docs/online.md#crowds).
+STEER_BUFFER = {"buffer": 0.1, "buffer_horizon": 0.5, "buffer_cost": 2.0}
 
 
 @runtime_checkable
@@ -77,13 +87,15 @@ class GwacStrategy:
     """The paper's W/A C on-line phase (:func:`gwac.online.decide`), steering through crowds.
 
     Every decision is the paper's W/A C one unless the scene sets ``planner.dynamic.crowd``
-    (scenes made by ``gwac import-crowd`` set 3). The paper's rules reason about one
+    (scenes made by ``gwac import-crowd`` set 2). The paper's rules reason about one
     conflicting obstacle at a time (and one more threatening the waiting place); in a crowd --
     ``crowd`` or more moving obstacles within the robot's sensor range (their predicted
     reference points) -- the robot steers instead, one sensing period at a time, with
     the ``vo`` strategy's velocity choice (:class:`gwac.online.vo.VOStrategy`) along the same
-    global path, but with its ``evade="clearance"`` rule when no velocity is free: the move
-    that goes least deep into the obstacles' margins over the next 1.5 s. A ``crowd`` event
+    global path, but with its ``evade="clearance"`` rule when no velocity is free (the move
+    that goes least deep into the obstacles' margins over the next 1.5 s) and a clearance
+    buffer (:data:`STEER_BUFFER`: of the free velocities, those that pass closer than 0.1 m
+    in the next 0.5 s give up some progress). A ``crowd`` event
     is logged when it starts steering (``steering: true``, with the number ``sensed`` in
     range) and when it goes back to W/A C (first replanning, when the steering left the
     route's next vertex behind a static obstacle). The paper's scenes have at most 8 moving
@@ -157,7 +169,8 @@ class GwacStrategy:
         if self._steer is None:
             from .vo import VOStrategy  # the crowd steering
 
-            self._steer = VOStrategy(self.ctx, evade="clearance", foresight=self.foresight)
+            self._steer = VOStrategy(self.ctx, evade="clearance", foresight=self.foresight,
+                                     **STEER_BUFFER)
         return self._steer
 
     def decide(self, t: float, route: Route, known: list[Sensed]) -> Decision:

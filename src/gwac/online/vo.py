@@ -78,6 +78,7 @@ import numpy as np
 from ..geometry.convex import offset_vertices
 from ..geometry.polygons import enlarge_polygon, in_world
 from ..geometry.predicates import segments_free
+from ._kernels import min_gaps
 from .context import DynamicContext
 from .decision import Decision, _pt
 from .kinds import DecisionKind, EventKind
@@ -132,6 +133,16 @@ class VOStrategy:
     foresight : float, optional
         When given, seconds (longer than ``horizon``) that the free candidates are checked
         for too; those that stay free that long are preferred, if any (default: none).
+    buffer : float, optional
+        Metres of clearance beyond the enlarged shapes that the free candidates should keep
+        over ``buffer_horizon`` (default 0: none). A free candidate that comes closer counts
+        ``buffer_cost`` m/s less progress per metre it falls short; with ``evade="clearance"``
+        the evade's gaps count up to ``buffer`` instead of 0. The ``gwac`` strategy's
+        steering uses 0.1 m (:data:`gwac.online.strategy.STEER_BUFFER`).
+    buffer_horizon : float, optional
+        Seconds over which the buffer is checked (default 0.5).
+    buffer_cost : float, optional
+        Progress, m/s, given up per metre short of the buffer (default 2).
     problem : Problem, optional
         The run's prepared problem, for replanning; default ``ctx.problem`` when the context
         has it, else the static obstacles of ``ctx.static_packed``.
@@ -159,16 +170,24 @@ class VOStrategy:
     def __init__(self, ctx: DynamicContext, *, headings: int = 16, speeds: int = 9,
                  horizon: float = 3.0, stop_time: float | None = None, slack: float = 0.0,
                  accelerate_hold: float = 1.0, problem: Any = None, evade: str = "latest",
-                 evade_horizon: float = 1.5, foresight: float | None = None):
+                 evade_horizon: float = 1.5, foresight: float | None = None,
+                 buffer: float = 0.0, buffer_horizon: float = 0.5, buffer_cost: float = 2.0):
         if (headings < 1 or speeds < 1 or evade not in ("latest", "clearance")
-                or (foresight is not None and not foresight > horizon)):
+                or (foresight is not None and not foresight > horizon)
+                or not buffer >= 0.0 or not buffer_horizon > 0.0 or not buffer_cost >= 0.0):
             from ..errors import OptionError
 
             raise OptionError(f"vo needs at least one heading and one speed, evade "
-                              f"'latest' or 'clearance', and a foresight longer than the "
-                              f"horizon, got headings={headings}, speeds={speeds}, "
-                              f"evade={evade!r}, foresight={foresight!r}")
+                              f"'latest' or 'clearance', a foresight longer than the "
+                              f"horizon, a buffer and buffer_cost >= 0 and a buffer_horizon "
+                              f"> 0, got headings={headings}, speeds={speeds}, "
+                              f"evade={evade!r}, foresight={foresight!r}, buffer={buffer!r}, "
+                              f"buffer_horizon={buffer_horizon!r}, "
+                              f"buffer_cost={buffer_cost!r}")
         self.evade = evade
+        self.buffer = float(buffer)
+        self.buffer_horizon = float(buffer_horizon)
+        self.buffer_cost = float(buffer_cost)
         self.evade_horizon = float(evade_horizon)
         self.foresight = None if foresight is None else float(foresight)
         self.ctx = ctx
@@ -385,8 +404,9 @@ class VOStrategy:
         obstacle at its sensed velocity; at every sensing period up to ``horizon`` the
         robot's *gap* to an obstacle is the largest of its signed distances to the lines of
         the obstacle's enlarged convex shape (:meth:`DynamicContext.hull_hp`): positive
-        outside, and inside minus the distance to the nearest side. Vectorised over
-        candidates x instants x obstacles x sides.
+        outside, and inside minus the distance to the nearest side. Compiled
+        (:func:`gwac.online._kernels.min_gaps`), over candidates x instants x obstacles x
+        sides.
 
         Parameters
         ----------
@@ -431,17 +451,10 @@ class VOStrategy:
         idx, r0, u, rows = self._within_reach(t, pos, known, H)             # r0: (M, 2)
         if not len(idx):
             return np.full(len(V), np.inf)
-        N = self._N[:, rows]                                                 # (E, M, 2)
-        real = np.abs(N).sum(axis=2) > 0
-        A = np.where(real, N[..., 0] * r0[:, 0] + N[..., 1] * r0[:, 1] - self._C[:, rows],
-                     -np.inf)                                                # (E, M)
-        NU = N[..., 0] * u[:, 0] + N[..., 1] * u[:, 1]                       # (E, M)
-        move = taus[None, :] if stand is None else np.minimum(
+        move = np.broadcast_to(taus, (len(V), len(taus))) if stand is None else np.minimum(
             taus[None, :], np.asarray(stand, dtype=float)[:, None])          # (n, S)
-        D = V[:, None, :] * move[..., None]                                  # (n, S, 2)
-        g = (A.T[None, None] + np.einsum("emk,nsk->nsme", N, D)
-             - taus[None, :, None, None] * NU.T[None, None])                 # (n, S, M, E)
-        return g.max(axis=3).min(axis=(1, 2))
+        return min_gaps(self._N, self._C, rows, r0, u, np.ascontiguousarray(V),
+                        np.ascontiguousarray(move), taus)
 
     def _clip(self, rows, slack, r, w, span):
         """Cyrus-Beck clip of P relative segments ``r + w tau``, ``tau`` in ``[0, span]``,
@@ -653,10 +666,22 @@ class VOStrategy:
         # contact k periods ahead leaves k periods to act; within that, progress decides)
         late = np.zeros(len(cand)) if some_free else key[cand]
         # evade="clearance": before that, the least deep in the enlarged shapes over
-        # evade_horizon (0 for all those that stay out that long), to the millimetre
+        # evade_horizon (the same, ``buffer``, for all those that keep that far out of them
+        # that long), to the millimetre
         deep = np.zeros(len(cand))
         if not some_free and self.evade == "clearance":
-            deep = np.round(np.minimum(self.gaps(t, pos, V[cand], known, stand[cand]), 0.0), 3)
+            deep = np.round(np.minimum(self.gaps(t, pos, V[cand], known, stand[cand]),
+                                       self.buffer), 3)
+        # buffer: a free candidate that comes closer than ``buffer`` to the enlarged shapes
+        # within buffer_horizon gives up buffer_cost m/s of progress per metre it falls short
+        # (a person who turns is seen one sensing period late); only those that could still
+        # come first need their gaps
+        if some_free and self.buffer and self.buffer_cost:
+            top = cand[progress[cand] >= progress[cand].max() - self.buffer_cost * self.buffer]
+            near = np.minimum(self.gaps(t, pos, V[top], known, stand[top],
+                                        self.buffer_horizon), self.buffer)
+            progress = progress.copy()
+            progress[top] = np.round(progress[top] - self.buffer_cost * (self.buffer - near), 9)
         # best: least deep, latest contact (all inf when free), most progress, slowest, then
         # the nearest to the last velocity (of two mirror images about the target direction,
         # keep the side taken: no zigzag), then the first heading
