@@ -29,7 +29,7 @@ KINDS = ("env1", "env2")
 
 def _fill(db: BenchmarkDB) -> dict:
     """Random runs of three planners on two scene kinds; what went in, by planner."""
-    truth: dict = {p: {"time": [], "solved": [], "ratio": {}} for p in PLANNERS}
+    truth: dict = {p: {"time": [], "solved": [], "ratio": {}, "stopped": []} for p in PLANNERS}
     pids = {p: db.add_planner(p, {"planner": p}) for p in PLANNERS}
     n = 0
     for kind in KINDS:
@@ -46,6 +46,9 @@ def _fill(db: BenchmarkDB) -> dict:
                         r = 1.0 + float(RNG.random())
                         values["length_ratio"] = r
                         truth[p]["ratio"].setdefault(kind, []).append(r)
+                    if p == "gamma":  # a text column, as gwac-ga rows have
+                        values["stopped"] = str(RNG.choice(["generations", "stall", "budget"]))
+                        truth[p]["stopped"].append(values["stopped"])
                     truth[p]["time"].append(t)
                     truth[p]["solved"].append(solved)
                     db.add_run(e, pids[p], f"run{n}", values)
@@ -92,6 +95,10 @@ def test_csv_export_has_every_run(database, tmp_path):
     times = sorted(float(r["time"]) for r in rows if r["planner"] == "beta")
     assert times == pytest.approx(sorted(truth["beta"]["time"]))
     assert all(r["length_ratio"] == "" for r in rows if r["status"] == "no_path")
+    # text columns too, empty where a planner has none
+    assert sorted(r["stopped"] for r in rows if r["planner"] == "gamma") == \
+        sorted(truth["gamma"]["stopped"])
+    assert all(r["stopped"] == "" for r in rows if r["planner"] != "gamma")
 
 
 def test_a_database_written_by_omplss_script_is_read_too():

@@ -35,7 +35,7 @@ import csv
 import math
 import sqlite3
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
 from typing import Any
@@ -81,17 +81,21 @@ class BenchResults:
     ----------
     rows : list of dict
         One per run: ``planner``, ``scene``, ``scene_kind``, ``status`` (a word), ``solved``
-        (bool), ``scene_seed``, ``run_seed``, ``error`` and the metric columns (None where
-        NULL).
+        (bool), ``scene_seed``, ``run_seed``, ``error``, the metric columns and the text
+        columns (None where NULL).
     metrics : list of str
         The numeric metric columns, in the database's order.
     source : str
         Where the rows came from (for messages).
+    texts : list of str
+        The other columns, words rather than numbers (gwac writes ``stopped``, why a GA run
+        stopped, and ``ompl_status``), in the database's order.
     """
 
     rows: list[dict[str, Any]]
     metrics: list[str]
     source: str = ""
+    texts: list[str] = field(default_factory=list)
 
     @cached_property
     def planners(self) -> list[str]:
@@ -236,7 +240,8 @@ class BenchResults:
         return out
 
     def to_csv(self, path: str | Path) -> Path:
-        """Write every run as a CSV row (the identifying columns, then the metrics).
+        """Write every run as a CSV row (the identifying columns, the metrics, then the text
+        columns).
 
         Parameters
         ----------
@@ -248,7 +253,7 @@ class BenchResults:
         Path
         """
         cols = ["planner", "scene", "scene_kind", "scene_seed", "run_seed", "status",
-                "solved", *self.metrics, "error"]
+                "solved", *self.metrics, *self.texts, "error"]
         return write_csv(self.rows, cols, path)
 
 
@@ -311,8 +316,9 @@ def read_results(conn: sqlite3.Connection, source: str = "") -> BenchResults:
     if _columns(conn, "enums"):
         statuses = {int(v): str(d) for v, d in conn.execute(
             "SELECT value, description FROM enums WHERE name = 'status'")}
-    metrics = [c for c, t in cols.items() if c not in _KEYS
-               and t in ("REAL", "INTEGER", "FLOAT", "DOUBLE", "INT")]
+    numeric = ("REAL", "INTEGER", "FLOAT", "DOUBLE", "INT")
+    metrics = [c for c, t in cols.items() if c not in _KEYS and t in numeric]
+    texts = [c for c, t in cols.items() if c not in _KEYS and t not in numeric]
     names = list(cols)
     quoted = ", ".join('r."' + c.replace('"', '""') + '"' for c in names)
     kind = "e.scene_kind" if "scene_kind" in _columns(conn, "experiments") else "NULL"
@@ -330,7 +336,7 @@ def read_results(conn: sqlite3.Connection, source: str = "") -> BenchResults:
                      "status": statuses.get(int(status), str(status)) if status is not None
                      else ("solved" if solved else "unsolved"),
                      "solved": solved})
-    return BenchResults(rows=rows, metrics=metrics, source=source)
+    return BenchResults(rows=rows, metrics=metrics, source=source, texts=texts)
 
 
 def load_results(path: str | Path) -> BenchResults:
