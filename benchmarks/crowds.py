@@ -289,18 +289,20 @@ def _robot_pair(rng, direction: str, world, inset: float) -> tuple[list, list]:
     return (a, b) if rng.random() < 0.5 else (b, a)
 
 
-def _base_dict(world, start, goal, name: str) -> dict:
+def _base_dict(world, start, goal, name: str, threshold) -> dict:
     return {"version": 1, "name": name, "world": list(world), "margin": MARGIN,
             "enlarge": "offset", "robot": {"start": start, "goal": goal, **ROBOT},
-            "planner": {"method": "exact", "dynamic": {"timeout_s": TIMEOUT, "crowd": CROWD}}}
+            "planner": {"method": "exact",
+                        "dynamic": {"timeout_s": TIMEOUT, "crowd": threshold}}}
 
 
 # --------------------------------------------------------------------------------------
 # scene specs
 
 
-def scene_specs(runs: int, seed: int) -> list[dict]:
-    """The scenes: ``runs`` per family (a spec is plain data; :func:`make_scene` builds it)."""
+def scene_specs(runs: int, seed: int, threshold=CROWD) -> list[dict]:
+    """The scenes: ``runs`` per family (a spec is plain data; :func:`make_scene` builds it),
+    with ``planner.dynamic.crowd: threshold``."""
     specs = []
     fam_code = {f: i for i, f in enumerate(FAMILIES)}
     for fam in FAMILIES:
@@ -315,13 +317,14 @@ def scene_specs(runs: int, seed: int) -> list[dict]:
                 start, goal = _robot_pair(pair_rng, direction, world, 0.0)
                 specs.append({"family": fam, "crowd": "zara01", "t0": t0,
                               "direction": direction, "start": start, "goal": goal,
-                              "name": f"zara-{i:02d}"})
+                              "name": f"zara-{i:02d}", "threshold": threshold})
             else:
                 t0 = 10.0 + 12.0 * j
                 start, goal = _robot_pair(pair_rng, direction, WORLD, INSET)
                 specs.append({"family": fam, "crowd": crowd, "seed": seed, "t0": t0,
                               "direction": direction, "start": start, "goal": goal,
-                              "name": f"{fam}-s{seed}-c{crowd}-t{t0:g}-{direction}"})
+                              "name": f"{fam}-s{seed}-c{crowd}-t{t0:g}-{direction}",
+                              "threshold": threshold})
     return specs
 
 
@@ -359,13 +362,13 @@ def make_scene(spec: dict):
         t0 = spec["t0"]
         t1 = min(t0 + HORIZON, c.span[1])
         template = scenario_from_dict(_base_dict(_zara_world(), spec["start"], spec["goal"],
-                                                 spec["name"]))
+                                                 spec["name"], spec["threshold"]))
         return crowd_scenario(c, t_from=t0, t_to=t1, template=template, radius=RADIUS,
                               sides=SIDES, name=spec["name"])
     people = _people(spec["family"], spec["seed"], spec["crowd"])
     k_from = int(round(spec["t0"] / LEG))
     k_to = k_from + int(round(HORIZON / LEG))
-    data = _base_dict(WORLD, spec["start"], spec["goal"], spec["name"])
+    data = _base_dict(WORLD, spec["start"], spec["goal"], spec["name"], spec["threshold"])
     data["dynamic_obstacles"] = _obstacles(people, k_from, k_to)
     return scenario_from_dict(data, source=spec["name"])
 
@@ -625,7 +628,6 @@ def _crowd_value(text: str):
 
 
 def main(argv: list[str] | None = None) -> int:
-    global CROWD
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--runs", type=int, default=12, help="scenes per family (default 12)")
     ap.add_argument("--quick", action="store_true", help="2 scenes per family")
@@ -643,8 +645,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--report", metavar="ROWS",
                     help="print the tables of a --json file again (no runs)")
     args = ap.parse_args(argv)
-    if args.crowd is not None:
-        CROWD = args.crowd
+    threshold = CROWD if args.crowd is None else args.crowd
     runs = 2 if args.quick else args.runs
     strategies = [s for s in args.strategies.split(",") if s]
     if args.report:
@@ -653,7 +654,7 @@ def main(argv: list[str] | None = None) -> int:
         report(rows, strategies, f"## crowds: {args.report}")
         return 0
     fams = [f for f in args.families.split(",") if f]
-    specs = [s for s in scene_specs(runs, args.seed) if s["family"] in fams]
+    specs = [s for s in scene_specs(runs, args.seed, threshold) if s["family"] in fams]
     digest = source_digest()                  # the tree as imported (before the runs)
     # compile / load the kernels outside the measurement
     warm = make_scene(specs[0])
@@ -678,7 +679,7 @@ def main(argv: list[str] | None = None) -> int:
                   f"clear={r['min_clearance'] if r['min_clearance'] is not None else 'inf'} "
                   f"people={pmin}-{pmax} {r['simulate_s']:.1f} s", file=sys.stderr, flush=True)
     header = (f"## crowds: {runs} scenes per family, strategies {', '.join(strategies)}, "
-              f"seed {args.seed}, timeout {TIMEOUT:g} s, crowd {CROWD} "
+              f"seed {args.seed}, timeout {TIMEOUT:g} s, crowd {threshold} "
               f"({time.perf_counter() - c0:.0f} s; "
               f"gwac {gwac.__version__}, sources {digest})")
     report(rows, strategies, header)

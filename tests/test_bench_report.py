@@ -96,6 +96,7 @@ def test_csv_export_has_every_run(database, tmp_path):
     assert times == pytest.approx(sorted(truth["beta"]["time"]))
     assert all(r["length_ratio"] == "" for r in rows if r["status"] == "no_path")
     # text columns too, empty where a planner has none
+    assert load_results(path).texts == ["stopped"]
     assert sorted(r["stopped"] for r in rows if r["planner"] == "gamma") == \
         sorted(truth["gamma"]["stopped"])
     assert all(r["stopped"] == "" for r in rows if r["planner"] != "gamma")
@@ -109,11 +110,12 @@ def test_a_database_written_by_omplss_script_is_read_too():
         CREATE TABLE plannerConfigs (id INTEGER PRIMARY KEY AUTOINCREMENT,
             name VARCHAR(512) NOT NULL, settings TEXT);
         CREATE TABLE runs (id INTEGER PRIMARY KEY AUTOINCREMENT, experimentid INTEGER,
-            plannerid INTEGER, time REAL, solved BOOLEAN, "graph states" INTEGER);
+            plannerid INTEGER, time REAL, solved BOOLEAN, "graph states" INTEGER,
+            "approximate solution" BOOLEAN, "status note" VARCHAR(512));
         INSERT INTO experiments VALUES (1, 'Maze'), (2, 'Bugtrap');
         INSERT INTO plannerConfigs VALUES (1, 'geometric_RRTstar', ''), (2, 'geometric_PRM', '');
-        INSERT INTO runs VALUES (1, 1, 1, 0.5, 1, 10), (2, 1, 2, 0.25, 0, 20),
-                                (3, 2, 1, 1.5, 1, 30);
+        INSERT INTO runs VALUES (1, 1, 1, 0.5, 1, 10, 0, 'exact'), (2, 1, 2, 0.25, 0, 20, 1, NULL),
+                                (3, 2, 1, 1.5, 1, 30, 0, 'exact');
     """)
     res = read_results(conn)
     assert res.planners == ["geometric_RRTstar", "geometric_PRM"]
@@ -121,6 +123,7 @@ def test_a_database_written_by_omplss_script_is_read_too():
     assert res.median("time", "geometric_RRTstar") == pytest.approx(1.0)
     assert res.success("geometric_PRM") == 0.0
     assert "graph states" in res.metrics
+    assert res.texts == ["status note"]  # a BOOLEAN column is neither metric nor text
 
 
 def test_figures_have_a_box_per_planner_and_a_panel_per_kind(database):

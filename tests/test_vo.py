@@ -429,12 +429,19 @@ def test_the_buffer_passes_a_person_with_room_to_spare():
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(obs=st.lists(obstacle, min_size=1, max_size=8), heading=st.floats(0, 2 * math.pi),
-       buffer=st.sampled_from([0.05, 0.1, 0.3]), cost=st.sampled_from([0.5, 2.0, 10.0]))
+@given(obs=st.lists(obstacle, min_size=0, max_size=7), heading=st.floats(0, 2 * math.pi),
+       buffer=st.sampled_from([0.05, 0.1, 0.3]), cost=st.sampled_from([0.5, 2.0, 10.0]),
+       offset=st.floats(-0.2, 0.4))
 def test_with_a_buffer_the_choice_is_free_and_best_after_the_buffer_cost(obs, heading, buffer,
-                                                                         cost):
+                                                                         cost, offset):
     pos = np.array([50.0, 50.0])
     target = pos + 30.0 * np.array([math.cos(heading), math.sin(heading)])
+    # and one person walking head-on just beside the preferred line, so that the fastest
+    # free velocities pass close to it
+    u = (target - pos) / np.hypot(*(target - pos))
+    side = np.array([-u[1], u[0]])
+    near = pos + 2.0 * u + (0.3 + 0.25 + 0.4 + offset) * side
+    obs = [*obs, (near[0] - 50, near[1] - 50, -u[0], -u[1], 0.3)]
     dyn = [mover([50 + x, 50 + y], [vx, vy], shape=(np.array(SQ) * s).tolist())
            for x, y, vx, vy, s in obs]
     scn = scene(dyn, start=pos.tolist(), goal=target.tolist(), margin=0.4, enlarge="offset")
@@ -449,9 +456,49 @@ def test_with_a_buffer_the_choice_is_free_and_best_after_the_buffer_cost(obs, he
     assert free[i]
     # the score of every free candidate, from the gaps of all of them (no pruning)
     V = vo.last["velocities"]
-    u = (target - pos) / np.hypot(*(target - pos))
     progress = np.minimum(V @ u, scn.robot.speed)
     g = vo.gaps(0.0, pos, V, known, horizon=vo.buffer_horizon)
     score = progress - cost * (buffer - np.minimum(g, buffer))
     assert score[i] == pytest.approx(score[free].max(), abs=1e-6)
     assert np.allclose(_chosen_velocity(d, pos), V[i])
+
+
+def test_the_clearance_evade_with_a_buffer_takes_the_move_clearest_up_to_it():
+    scn = scene(_closing_ring(10), start=(50, 50), goal=(90, 50), margin=0.3, enlarge="offset")
+    known = _sensed(scn)
+    vo = VOStrategy(DynamicContext.from_problem(scn), evade="clearance", buffer=0.1)
+    d = vo.decide(0.0, Route([[50, 50], [90, 50]]), known)
+    assert d.kind == "evade"
+    V, ok = vo.last["velocities"], vo.last["static_ok"]
+    score = np.round(np.minimum(vo.gaps(0.0, [50, 50], V, known), 0.1), 3)
+    assert score[vo.last["chosen"]] == score[ok].max()
+
+
+@settings(max_examples=30, deadline=None)
+@given(dist=st.floats(0.0, 0.3), buffer=st.sampled_from([0.05, 0.1, 0.3]),
+       horizon=st.sampled_from([0.5, 1.5]))
+def test_with_a_buffer_gaps_below_it_are_found_at_the_edge_of_reach(dist, buffer, horizon):
+    # a square walking corner first at the robot from just beyond where the shapes without
+    # the buffer could reach it: its gap, below the buffer, must not come back as inf
+    scn = scene([], start=(50, 50), margin=0.4, enlarge="bbox", max_speed=2.0)
+    ctx = DynamicContext.from_problem(scn)
+    plain, kept = VOStrategy(ctx), VOStrategy(ctx, buffer=buffer)
+    shape = np.array(SQ, float) * 0.5
+    ob = Sensed(0, 0.0, np.array([50.0, 50.0]), np.array([0.0, 0.0]), shape)
+    plain._arrays([ob])  # fills its radius table
+    reach = (2.0 + 1.0) * horizon + plain._R[0]
+    diag = np.array([1.0, 1.0]) / math.sqrt(2.0)
+    q = np.array([50.0, 50.0]) + (reach + dist) * diag
+    ob = Sensed(0, 0.0, q, -diag, shape)
+    v = 2.0 * diag[None, :]
+    g = kept.gaps(0.0, [50.0, 50.0], v, [ob], horizon=horizon)[0]
+    # brute force over the same instants and lines, with no reach cut-off
+    n, c = ctx.hull_hp(ob, 0.0)
+    T = scn.planner.dynamic.sensing_period
+    taus = np.minimum(np.arange(1, int(math.ceil(horizon / T - 1e-9)) + 1) * T, horizon)
+    rel = (np.array([50.0, 50.0]) - q)[None, :] + (v[0] - ob.v)[None, :] * taus[:, None]
+    want = float(np.min(np.max(rel @ n.T - c[None, :], axis=1)))
+    if want < buffer:
+        assert g == pytest.approx(want, abs=1e-12)
+    else:
+        assert g >= buffer - 1e-12  # inf when out of reach of the grown shapes

@@ -88,8 +88,9 @@ class BenchResults:
     source : str
         Where the rows came from (for messages).
     texts : list of str
-        The other columns, words rather than numbers (gwac writes ``stopped``, why a GA run
-        stopped, and ``ompl_status``), in the database's order.
+        The text columns (``TEXT`` or ``VARCHAR``) other than the identifying ones: gwac
+        writes ``stopped`` (why a GA run stopped) and ``ompl_status``; in the database's
+        order.
     """
 
     rows: list[dict[str, Any]]
@@ -318,7 +319,8 @@ def read_results(conn: sqlite3.Connection, source: str = "") -> BenchResults:
             "SELECT value, description FROM enums WHERE name = 'status'")}
     numeric = ("REAL", "INTEGER", "FLOAT", "DOUBLE", "INT")
     metrics = [c for c, t in cols.items() if c not in _KEYS and t in numeric]
-    texts = [c for c, t in cols.items() if c not in _KEYS and t not in numeric]
+    texts = [c for c, t in cols.items() if c not in _KEYS
+             and (t.upper() == "TEXT" or "CHAR" in t.upper())]
     names = list(cols)
     quoted = ", ".join('r."' + c.replace('"', '""') + '"' for c in names)
     kind = "e.scene_kind" if "scene_kind" in _columns(conn, "experiments") else "NULL"

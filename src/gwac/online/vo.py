@@ -90,13 +90,14 @@ __all__ = ["VOStrategy"]
 _TIME_EPS = 1e-9
 
 
-def _circumradius(n: np.ndarray, c: np.ndarray, ob: Sensed, ctx: DynamicContext) -> float:
+def _circumradius(n: np.ndarray, c: np.ndarray, ob: Sensed, ctx: DynamicContext,
+                  grow: float = 0.0) -> float:
     """Radius around the reference point of a circle holding the half-plane polygon
-    ``n . x <= c`` (its vertices; the enlarged shape's bounding box when two consecutive edges
-    are parallel)."""
-    vert = offset_vertices(n, c)
+    ``n . x <= c + grow`` (its vertices; the shape enlarged by ``margin + grow``, its bounding
+    box, when two consecutive edges are parallel)."""
+    vert = offset_vertices(n, c + grow)
     if not np.all(np.isfinite(vert)):
-        vert = enlarge_polygon(np.asarray(ob.shape, float), ctx.margin, ctx.mode)
+        vert = enlarge_polygon(np.asarray(ob.shape, float), ctx.margin + grow, ctx.mode)
         lo, hi = vert.min(axis=0), vert.max(axis=0)
         vert = np.array([lo, hi, [lo[0], hi[1]], [hi[0], lo[1]]])
     return float(np.max(np.hypot(vert[:, 0], vert[:, 1]))) * (1 + 1e-9) + ctx.tol
@@ -212,6 +213,7 @@ class VOStrategy:
         self._N = np.zeros((1, 0, 2))
         self._C = np.ones((1, 0))
         self._R = np.zeros(0)
+        self._Rb = np.zeros(0)  # the same, of the shapes grown by ``buffer``
         self._known_key: tuple | None = None
         self._known_arr: tuple | None = None
         self._state: tuple | None = None
@@ -256,12 +258,15 @@ class VOStrategy:
         if new:
             hps = list(self._hps)
             radii = list(self._R)
+            radii_b = list(self._Rb)
             for ob in new:
                 n, c = self.ctx.hull_hp(ob, 0.0)
                 self._table[ob.index] = len(hps)
                 hps.append((n, c))
                 self._hps.append((n, c))
                 radii.append(_circumradius(n, c, ob, self.ctx))
+                radii_b.append(_circumradius(n, c, ob, self.ctx, self.buffer)
+                               if self.buffer else radii[-1])
             E = max(len(c) for _, c in hps)
             N = np.zeros((E, len(hps), 2))
             C = np.ones((E, len(hps)))  # padding: 0 . x <= 1, always true
@@ -269,6 +274,7 @@ class VOStrategy:
                 N[:len(c), r] = n
                 C[:len(c), r] = c
             self._N, self._C, self._R = N, C, np.asarray(radii, dtype=float)
+            self._Rb = np.asarray(radii_b, dtype=float)
         return np.fromiter((self._table[ob.index] for ob in known), dtype=np.int64,
                            count=len(known))
 
@@ -287,13 +293,15 @@ class VOStrategy:
         return self._known_arr[:5]
 
     def _within_reach(self, t: float, pos: np.ndarray, known: list[Sensed], H: float,
-                      pad: float = 0.0):
+                      pad: float = 0.0, buffered: bool = False):
         """(index, robot relative to the reference point, velocity, table row) of the sensed
         obstacles that can come within reach of the robot in ``H`` seconds (their enlarged
-        shapes' circumradius grown by ``pad``); the others are left out."""
+        shapes' circumradius, or with ``buffered`` that of the shapes grown by ``buffer``,
+        grown by ``pad``); the others are left out."""
         idx, q, u, ts, rows = self._arrays(known)
         r0 = pos[None, :] - (q + u * (t - ts)[:, None])
-        reach = (self.ctx.max_speed + np.hypot(u[:, 0], u[:, 1])) * H + self._R[rows] + pad
+        R = self._Rb if buffered else self._R
+        reach = (self.ctx.max_speed + np.hypot(u[:, 0], u[:, 1])) * H + R[rows] + pad
         near = np.flatnonzero(np.hypot(r0[:, 0], r0[:, 1]) <= reach)
         return idx[near], r0[near], u[near], rows[near]
 
@@ -427,7 +435,8 @@ class VOStrategy:
         -------
         numpy.ndarray, shape (n,)
             The smallest gap of each candidate over the instants and obstacles, m (``inf``
-            when no obstacle can come near); negative: that deep in an enlarged shape.
+            when no obstacle can come near, or with a ``buffer`` within it of the enlarged
+            shapes); negative: that deep in an enlarged shape.
 
         Examples
         --------
@@ -448,7 +457,9 @@ class VOStrategy:
         taus = np.minimum(np.arange(1, steps + 1) * self.ctx.period, H)      # (S,)
         if not known:
             return np.full(len(V), np.inf)
-        idx, r0, u, rows = self._within_reach(t, pos, known, H)             # r0: (M, 2)
+        # with a buffer, the gaps below it count too: obstacles within reach of the shapes
+        # grown by it
+        idx, r0, u, rows = self._within_reach(t, pos, known, H, buffered=bool(self.buffer))
         if not len(idx):
             return np.full(len(V), np.inf)
         move = np.broadcast_to(taus, (len(V), len(taus))) if stand is None else np.minimum(
@@ -677,10 +688,11 @@ class VOStrategy:
         # (a person who turns is seen one sensing period late); only those that could still
         # come first need their gaps
         if some_free and self.buffer and self.buffer_cost:
-            top = cand[progress[cand] >= progress[cand].max() - self.buffer_cost * self.buffer]
+            # (with foresight every free one is ranked, so every one needs its gaps)
+            top = cand if self.foresight else cand[
+                progress[cand] >= progress[cand].max() - self.buffer_cost * self.buffer - 1e-9]
             near = np.minimum(self.gaps(t, pos, V[top], known, stand[top],
                                         self.buffer_horizon), self.buffer)
-            progress = progress.copy()
             progress[top] = np.round(progress[top] - self.buffer_cost * (self.buffer - near), 9)
         # best: least deep, latest contact (all inf when free), most progress, slowest, then
         # the nearest to the last velocity (of two mirror images about the target direction,
