@@ -278,3 +278,22 @@ def test_back_from_steering_behind_a_wall_w_a_c_replans_first(which):
     pts = d.route.points
     assert np.allclose(pts[0], pos) and np.allclose(pts[-1], [18.0, 6.0])
     assert segments_free(pts[:-1], pts[1:], ctx.static_packed, ctx.tol).all()
+
+
+def test_the_steering_buffer_is_an_option():
+    scn = _crowd_scene(crowd=3)
+    ctx = gwac.online.DynamicContext.from_problem(scn)
+    assert GwacStrategy(ctx)._steering().buffer == 0.1
+    assert GwacStrategy(ctx, buffer=0.0)._steering().buffer == 0.0
+    for bad in (-0.1, float("nan")):
+        with pytest.raises(OptionError, match="buffer"):
+            GwacStrategy(ctx, buffer=bad)
+    # it takes effect: the steering's choices differ, and the run is still audited
+    plain = gwac.simulate(scn, strategy=GwacStrategy(ctx, buffer=0.0))
+    kept = gwac.simulate(scn, strategy=GwacStrategy(ctx, buffer=0.3))
+    assert _crowd_events(plain) and _crowd_events(kept)
+    assert not np.array_equal(plain.trajectory, kept.trajectory)
+    for run in (plain, kept):
+        assert run.status is RunStatus.REACHED
+        assert np.allclose(run.trajectory[-1, 1:], scn.robot.goal)
+        assert run.audit.min_clearance > 0  # in margins at times (herding), never a body

@@ -113,6 +113,10 @@ class GwacStrategy:
         (:class:`~gwac.online.vo.VOStrategy`'s ``foresight``; default none: the 3 s horizon
         only). With 6 s the robot no longer runs ahead of a row of people towards a wall,
         where they catch it; in the crowd benchmark it arrived later.
+    buffer : float, optional
+        Metres of clearance the steering's free velocities should keep over the next 0.5 s
+        (default :data:`STEER_BUFFER`'s 0.1; 0: none, as in 0.6.0), at 2 m/s of progress
+        per metre short (:class:`~gwac.online.vo.VOStrategy`'s ``buffer`` options).
 
     Examples
     --------
@@ -124,12 +128,14 @@ class GwacStrategy:
     Traceback (most recent call last):
     ...
     gwac.errors.OptionError: crowd: must be an integer >= 1 or never, got 0
+    >>> GwacStrategy(ctx).buffer, GwacStrategy(ctx, buffer=0.0).buffer
+    (0.1, 0.0)
     """
 
     name = "gwac"
 
     def __init__(self, ctx: DynamicContext, crowd: int | None | str = "context",
-                 foresight: float | None = None):
+                 foresight: float | None = None, buffer: float | None = None):
         if crowd == "context":
             crowd = ctx.crowd
         try:
@@ -138,10 +144,11 @@ class GwacStrategy:
             raise OptionError(f"crowd: {exc}") from None
         self.ctx = ctx
         self.foresight = foresight
+        self.buffer = STEER_BUFFER["buffer"] if buffer is None else buffer
         self._steer = None
         self.steering = False
-        if foresight is not None:
-            self._steering()  # a bad foresight is an OptionError here, not in a run
+        if foresight is not None or buffer is not None:
+            self._steering()  # a bad foresight or buffer is an OptionError here, not in a run
 
     def in_range(self, t: float, pos, known: list[Sensed]) -> int:
         """How many sensed obstacles are predicted within sensor range at ``t``.
@@ -170,7 +177,7 @@ class GwacStrategy:
             from .vo import VOStrategy  # the crowd steering
 
             self._steer = VOStrategy(self.ctx, evade="clearance", foresight=self.foresight,
-                                     **STEER_BUFFER)
+                                     **{**STEER_BUFFER, "buffer": self.buffer})
         return self._steer
 
     def decide(self, t: float, route: Route, known: list[Sensed]) -> Decision:
