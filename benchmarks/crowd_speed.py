@@ -25,7 +25,7 @@ spent in decisions.
 
 Usage::
 
-    .venv/bin/python benchmarks/crowd_speed.py [--n 200] [--seeds 0 1 2] [--profile]
+    .venv/bin/python benchmarks/crowd_speed.py [--n 200] [--seeds 0 1 2] [--profile] [--crowd N]
     .venv/bin/python benchmarks/crowd_speed.py --src /tmp/old-src src
 """
 
@@ -85,7 +85,8 @@ def walker(rng: np.random.Generator, t_end: float) -> dict:
             "appear": appear, "legs": legs}
 
 
-def crowd_scene(seed: int, n: int = 200, disappear: bool = False, timeout: float = 60.0):
+def crowd_scene(seed: int, n: int = 200, disappear: bool = False, timeout: float = 60.0,
+                crowd=None):
     """The benchmark scene of ``seed``: ``n`` random walkers, the robot crossing the world.
 
     Parameters
@@ -98,6 +99,9 @@ def crowd_scene(seed: int, n: int = 200, disappear: bool = False, timeout: float
         Give every pedestrian a ``disappear`` time (a lifetime uniform in [10, 60] s).
     timeout : float
         The run's ``timeout_s``.
+    crowd : int or "never", optional
+        ``planner.dynamic.crowd`` (default: unset, the format's ``never``: the W/A C rules
+        throughout; ``gwac import-crowd`` writes 2).
 
     Returns
     -------
@@ -121,10 +125,12 @@ def crowd_scene(seed: int, n: int = 200, disappear: bool = False, timeout: float
         "dynamic_obstacles": peds,
         "planner": {"method": "exact", "dynamic": {"timeout_s": timeout}},
     }
+    if crowd is not None:
+        data["planner"]["dynamic"]["crowd"] = crowd
     return scenario_from_dict(data, source=f"crowd-{seed}")
 
 
-def measure(seeds: list[int], n: int, disappear: bool, profile: bool) -> dict:
+def measure(seeds: list[int], n: int, disappear: bool, profile: bool, crowd=None) -> dict:
     """Run the scenes of ``seeds``; per-run rows and the overall summary (a JSON-able dict)."""
     import gwac
 
@@ -132,7 +138,7 @@ def measure(seeds: list[int], n: int, disappear: bool, profile: bool) -> dict:
     prof = cProfile.Profile() if profile else None
     rows, dts = [], []
     for s in seeds:
-        scn = crowd_scene(s, n, disappear)
+        scn = crowd_scene(s, n, disappear, crowd=crowd)
         if prof:
             prof.enable()
         c0, p0 = time.perf_counter(), time.process_time()
@@ -205,6 +211,9 @@ def main(argv=None) -> int:
     ap.add_argument("--disappear", action="store_true",
                     help="pedestrians disappear after a lifetime (needs the format's field)")
     ap.add_argument("--profile", action="store_true", help="cProfile breakdown")
+    ap.add_argument("--crowd", type=int, default=None, metavar="N",
+                    help="planner.dynamic.crowd of the scenes (default unset: W/A C only; "
+                         "gwac import-crowd writes 2)")
     ap.add_argument("--src", nargs="+", help="source trees to compare (each in a subprocess)")
     ap.add_argument("--json", action="store_true", help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
@@ -217,7 +226,8 @@ def main(argv=None) -> int:
                 env = dict(os.environ, PYTHONPATH=os.path.abspath(src))
                 cmd = [sys.executable, os.path.abspath(__file__), "--json", "--n", str(a.n),
                        "--seeds", str(seed)] + (["--disappear"] if a.disappear else []) \
-                    + (["--profile"] if a.profile else [])
+                    + (["--profile"] if a.profile else []) \
+                    + (["--crowd", str(a.crowd)] if a.crowd is not None else [])
                 p = subprocess.run(cmd, env=env, capture_output=True, text=True, check=False)
                 if p.returncode:
                     print(p.stderr, file=sys.stderr)
@@ -244,7 +254,7 @@ def main(argv=None) -> int:
                   f"| {s['decide_s_median']:.2f} | {s['decisions']} | {s['med_ms']:.3f} "
                   f"| {s['p99_ms']:.2f} |")
         return 0
-    res = measure(a.seeds, a.n, a.disappear, a.profile)
+    res = measure(a.seeds, a.n, a.disappear, a.profile, a.crowd)
     if a.json:
         print(json.dumps(res))
     else:

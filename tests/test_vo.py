@@ -502,3 +502,49 @@ def test_with_a_buffer_gaps_below_it_are_found_at_the_edge_of_reach(dist, buffer
         assert g == pytest.approx(want, abs=1e-12)
     else:
         assert g >= buffer - 1e-12  # inf when out of reach of the grown shapes
+
+
+def _gaps_brute(vo, ctx, t, pos, V, known, stand, H):
+    """The definition of VOStrategy.gaps, obstacle by obstacle and instant by instant."""
+    T = ctx.period
+    taus = np.minimum(np.arange(1, max(1, int(math.ceil(H / T - 1e-9))) + 1) * T, H)
+    out = np.full(len(V), np.inf)
+    for ob in known:
+        n, c = ctx.hull_hp(ob, 0.0)
+        q = ob.q + ob.v * (t - ob.t)
+        for i, v in enumerate(V):
+            moved = np.minimum(taus, stand[i]) if stand is not None else taus
+            rel = (pos - q)[None, :] + v[None, :] * moved[:, None] - ob.v[None, :] * taus[:, None]
+            out[i] = min(out[i], float(np.min(np.max(rel @ n.T - c[None, :], axis=1))))
+    return out
+
+
+_shapes = st.sampled_from([SQ, [[0, 0], [1.2, 0], [0.3, 0.9]], HEXAGON,
+                           [[-2, -0.3], [2, -0.3], [2, 0.3], [-2, 0.3]]])
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(obs=st.lists(st.tuples(st.floats(-4, 4), st.floats(-4, 4), st.floats(-1.5, 1.5),
+                              st.floats(-1.5, 1.5), _shapes), min_size=1, max_size=5),
+       mode=st.sampled_from(["bbox", "offset"]), stand=st.booleans(),
+       H=st.sampled_from([0.5, 1.5]), seed=st.integers(0, 2**16))
+def test_gaps_of_mixed_shapes_are_their_definition(obs, mode, stand, H, seed):
+    # shapes with different numbers of sides share the padded table (its padding sides must
+    # not count), and candidates stand at different times
+    rng = np.random.default_rng(seed)
+    pos = np.array([50.0, 50.0])
+    dyn = [mover([50 + x, 50 + y], [vx, vy], shape=shape) for x, y, vx, vy, shape in obs]
+    scn = scene(dyn, start=pos.tolist(), margin=0.3, enlarge=mode, max_speed=2.0)
+    ctx = DynamicContext.from_problem(scn)
+    vo = VOStrategy(ctx)
+    known = _sensed(scn)
+    V = rng.uniform(-2.0, 2.0, (12, 2))
+    st_ = rng.uniform(0.0, H, 12) if stand else None
+    got = vo.gaps(0.0, pos, V, known, st_, horizon=H)
+    want = _gaps_brute(vo, ctx, 0.0, pos, V, known, st_, H)
+    for g, w in zip(got, want, strict=True):
+        # never below the definition; exact where it is <= 0 (an obstacle that can reach the
+        # robot's margin is always within reach; a farther one may be left out)
+        assert g >= w - 1e-9
+        if w <= 0:
+            assert g == pytest.approx(w, abs=1e-9)
