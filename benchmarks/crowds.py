@@ -63,7 +63,7 @@ from pathlib import Path
 import numpy as np
 
 import gwac
-from gwac.maps.crowd import body_polygon, crowd_scenario, load_crowd
+from gwac.maps.crowd import CROWD_DEFAULTS, body_polygon, crowd_scenario, load_crowd
 from gwac.scenario import scenario_from_dict
 from gwac.scenario.io import scenario_to_dict
 
@@ -75,7 +75,7 @@ TIMEOUT = 120.0
 HORIZON = TIMEOUT + 4.0          # the crowd exists a little longer than the time-out
 ROBOT = {"speed": 1.0, "max_speed": 2.0, "sensor_range": 6.0}
 MARGIN = 0.3
-CROWD = 2                        # planner.dynamic.crowd, as gwac import-crowd writes it
+CROWD = CROWD_DEFAULTS["crowd"]  # planner.dynamic.crowd, as gwac import-crowd writes it
 INSET = 1.0                      # robot start/goal distance from the world's edge (generated)
 OUT = 0.3                        # a body is outside once its reference is this far out
 FAMILIES = ("zara", "random", "groups", "counterflow")
@@ -639,13 +639,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", metavar="OUT", help="write every per-run row to OUT")
     ap.add_argument("--save-worst", metavar="DIR",
                     help="write the scenes of the worst gwac runs to DIR (JSON)")
-    ap.add_argument("--crowd", metavar="N", default=None, type=_crowd_value,
+    ap.add_argument("--crowd", metavar="N", default=CROWD, type=_crowd_value,
                     help=f"planner.dynamic.crowd of every scene: an integer >= 1 or never "
                          f"(default {CROWD})")
     ap.add_argument("--report", metavar="ROWS",
                     help="print the tables of a --json file again (no runs)")
     args = ap.parse_args(argv)
-    threshold = CROWD if args.crowd is None else args.crowd
+    threshold = args.crowd
     runs = 2 if args.quick else args.runs
     strategies = [s for s in args.strategies.split(",") if s]
     if args.report:

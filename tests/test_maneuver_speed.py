@@ -119,7 +119,7 @@ def _evade_reference(ctx, t0, route, known):
         far = t_arr + 10.0
         th, _, kh = forbidden_map(ctx, r, known, t0, plain).first_hit(
             np.array([[0.0, t0], [d, t_arr], [d, far]]))
-        if kh >= 0 and th <= t_arr + max(1.0, 10 * ctx.period):  # no time to get away
+        if kh >= 0 and th <= t_arr + ctx.look(man.STEP_ASIDE_SAFE_S):  # no time to get away
             continue
         score = (min(th, far) - t_arr) - 0.01 * d
         if best is None or score > best[0]:
@@ -172,7 +172,7 @@ def test_a_step_aside_goes_where_there_is_time_to_get_away(seed, n):
     e = d.route.points[1]
     dist = float(np.hypot(*(e - pos)))
     t_arr = dist / ctx.max_speed
-    look = max(1.0, 10 * ctx.period)
+    look = ctx.look(man.STEP_ASIDE_SAFE_S)
     fm = forbidden_map(ctx, d.route, known, 0.0, _in_slack_ring(ctx, pos, known, 0.0))
     th, _, kh = fm.first_hit(np.array([[0.0, 0.0], [dist, t_arr], [dist, t_arr + look]]))
     assert kh < 0, (th, t_arr)

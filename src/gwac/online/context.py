@@ -109,6 +109,21 @@ class DynamicContext:
             self.hulls[ob.index] = h
         return h[0], h[1] + slack
 
+    def look(self, seconds: float) -> float:
+        """``seconds``, but at least 10 sensing periods: how long ahead W/A C checks that a
+        place or a move stays safe, so that the robot has time to get away from it.
+
+        Parameters
+        ----------
+        seconds : float
+            The look-ahead asked for, s.
+
+        Returns
+        -------
+        float
+        """
+        return max(seconds, 10 * self.period)
+
     def speeds(self) -> np.ndarray:
         """Candidate accelerated speeds, lowest first, up to ``max_speed``."""
         if self._speeds is None:

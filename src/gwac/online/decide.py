@@ -54,6 +54,10 @@ from .route import Route, Sensed
 
 __all__ = ["decide"]
 
+#: seconds (at least 10 sensing periods, :meth:`DynamicContext.look`) a waiting place must
+#: stay safe beyond the wait, and a last-resort standing place beyond the next period
+HOLD_SAFE_S = 3.0
+
 
 def decide(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
            allow_maneuver: bool = True) -> Decision:
@@ -161,7 +165,7 @@ def decide(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
             # the place must stay safe a while after the trap wait too, or there will be no
             # time left to get away when the wait is over
             check = knots.copy()
-            check[-1, 1] += max(3.0, 10 * ctx.period)
+            check[-1, 1] += ctx.look(HOLD_SAFE_S)
             t1, _, k1 = fm.first_hit(check)
             if k1 >= 0:
                 trapped_reason = f"obstacle {fm.obstacles[k1]} threatens the waiting place"
@@ -211,26 +215,25 @@ def decide(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
                                 around_standing=True)
         # Against an obstacle that stays on the path, keep standing (and try the detour again
         # at the next decision) while that is safe; step aside only when it is not.
-        look = max(3.0, 10 * ctx.period)
-        hold_safe = fm.first_hit(np.array([[0.0, t0], [0.0, t0 + look]]))[2] < 0
+        hold_safe = fm.first_hit(np.array([[0.0, t0], [0.0, t0 + ctx.look(HOLD_SAFE_S)]]))[2] < 0
         d = None if (stopped_trap and hold_safe) else _evade(ctx, t0, route, known, j)
         if d is not None:
             return _with_conflict(d, conflict, meets)
     reason = trapped_reason or f"no safe way past obstacle {j}"
-    # Last resort: stand here for one sensing period if that is safe, and decide again.
+    # Last resort: stand here for one sensing period if that is safe (and, when maneuvers
+    # are allowed, the place stays safe for the look-ahead too), and decide again.
     hold = np.array([[0.0, t0], [0.0, t0 + ctx.period]])
     t1, _, k1 = fm.first_hit(hold)
-    if k1 < 0 and allow_maneuver and not hold_safe:
-        # standing is safe for one period only: a threat reaches this place within ``look``.
-        # Get clear while moves with clearance still exist, not when the threat is here.
+    if allow_maneuver and (k1 >= 0 or not hold_safe):
+        # No safe action, or standing is safe for one period only (a threat reaches this
+        # place within the look-ahead): keep the greatest clearance and decide again soon,
+        # while moves with clearance still exist, not when the threat is here.
         return _with_conflict(_keep_clear(ctx, t0, route, known, j), conflict, meets)
     if k1 < 0:
         ev = {"kind": EventKind.WAIT, "obstacle": j, "duration": float(ctx.period), "at": _pt(pos)}
         return Decision(DecisionKind.WAIT, route, hold, obstacle=j, speed=vc, until=t0 + ctx.period,
                         events=[conflict, ev], meets=meets, standing=True, wait_at=pos,
                         reason=reason)
-    if allow_maneuver:  # no safe action: keep the greatest clearance, decide again soon
-        return _with_conflict(_keep_clear(ctx, t0, route, known, j), conflict, meets)
     return Decision(DecisionKind.BLOCKED, route, np.array([[0.0, t0]]), obstacle=j, meets=meets,
                     reason=reason + "; no safe place to stand",
                     events=[conflict, {"kind": EventKind.BLOCKED, "reason": reason}])

@@ -257,6 +257,11 @@ _DIRS16 = np.column_stack([np.cos(np.linspace(0.0, 2 * np.pi, 16, endpoint=False
                            np.sin(np.linspace(0.0, 2 * np.pi, 16, endpoint=False))])
 
 
+#: seconds (at least 10 sensing periods, :meth:`DynamicContext.look`) a step-aside place must
+#: stay safe after the robot gets there
+STEP_ASIDE_SAFE_S = 1.0
+
+
 def _evade_candidates(ctx: DynamicContext, pos: np.ndarray) -> np.ndarray:
     """Places to step aside to: 16 directions at 1, 2.5 and 5 times ``max(margin, 1)``, those
     in the (closed) world."""
@@ -282,7 +287,7 @@ def _evade(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
     best = None
     plain = _in_slack_ring(ctx, pos, known, t0)
     # a place safe for less than this after arrival leaves no time to get away from it
-    look = max(1.0, 10 * ctx.period)
+    look = ctx.look(STEP_ASIDE_SAFE_S)
     for i in np.flatnonzero(free):
         e = cand[i]
         d = float(np.hypot(*(e - pos)))
@@ -339,7 +344,7 @@ def _keep_clear(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed
     import shapely
 
     pos = route.points[0]
-    H = max(EVADE_HORIZON, 10.0 * ctx.period)
+    H = ctx.look(EVADE_HORIZON)
     speeds = ctx.max_speed * np.array([0.25, 0.5, 1.0])
     hop = max(ctx.period, 1.0)  # seconds of motion of a hop, then it stands
     fan = np.concatenate([_DIRS16 * v for v in speeds])

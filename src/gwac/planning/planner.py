@@ -85,15 +85,15 @@ def plan(
         result = plan_exact(graph) if graph is not None else plan_exact_scenario(problem)
         return result if result.problem is problem else replace(result, problem=problem)
     graph = graph if graph is not None else build_visibility(problem)
-    if budget is not None:  # what is left of it once the graph is built
-        budget = max(0.0, budget - (time.perf_counter() - called))
+    # the GA gets what is left of the budget once the graph is built
+    left = None if budget is None else max(0.0, budget - (time.perf_counter() - called))
     result = plan_ga(
         graph,
         ga if ga is not None else scn.planner.ga,
         seed=normalize_seed(seed, scn.planner.seed),
         progress=progress,
-        time_budget_s=budget,
+        time_budget_s=left,
     )
     if budget is not None:  # the budget asked for, not what was left of it
-        result = replace(result, extra={**result.extra, "time_budget_s": float(time_budget_s)})
+        result = replace(result, extra={**result.extra, "time_budget_s": budget})
     return result if result.problem is problem else replace(result, problem=problem)
