@@ -5,7 +5,8 @@
 - ``_keep_clear`` measuring only the pairs that can be nearer than ``margin`` takes the move
   (and reports the clearance) of measuring all of them;
 - ``_evade`` skipping candidates that cannot beat the best so far takes the candidate of
-  scoring them all.
+  scoring them all;
+- the compiled Dijkstra of the local graphs gives scipy's distances, along shortest paths.
 """
 
 import math
@@ -13,10 +14,13 @@ import math
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
 
 from gwac.geometry import convex_hull
 from gwac.online import DynamicContext, Route, Sensed
 from gwac.online import maneuver as man
+from gwac.online._kernels import shortest_from_first
 from gwac.online.forbidden import _in_slack_ring, forbidden_map
 from gwac.scenario import scenario_from_dict
 
@@ -176,3 +180,28 @@ def test_a_step_aside_goes_where_there_is_time_to_get_away(seed, n):
     fm = forbidden_map(ctx, d.route, known, 0.0, _in_slack_ring(ctx, pos, known, 0.0))
     th, _, kh = fm.first_hit(np.array([[0.0, 0.0], [dist, t_arr], [dist, t_arr + look]]))
     assert kh < 0, (th, t_arr)
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(1, 40), density=st.floats(0.0, 1.0),
+       ties=st.booleans())
+def test_local_graph_shortest_paths_are_scipys(seed, n, density, ties):
+    # edges of a random graph, each once (lower end first, as the local graph gives them);
+    # with ties, lengths from a few values, so that shortest paths tie
+    rng = np.random.default_rng(seed)
+    ii, jj = np.triu_indices(n, 1)
+    keep = rng.random(len(ii)) < density
+    ii, jj = ii[keep], jj[keep]
+    w = rng.integers(1, 4, len(ii)).astype(float) if ties else rng.uniform(1e-12, 5.0, len(ii))
+    dist, pred = shortest_from_first(n, ii, jj, w)
+    want = dijkstra(csr_matrix((w, (ii, jj)), shape=(n, n)), directed=False, indices=0)
+    assert np.array_equal(dist, want)
+    # every predecessor is one step of a shortest path (scipy may pick another on a tie)
+    length = {(a, b): x for a, b, x in zip(ii, jj, w, strict=True)}
+    assert pred[0] == -9999
+    for v in range(1, n):
+        if np.isinf(dist[v]):
+            assert pred[v] == -9999
+        else:
+            u = int(pred[v])
+            assert dist[u] + length[min(u, v), max(u, v)] == dist[v]

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import shapely
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from gwac.api import simulate
@@ -548,3 +548,62 @@ def test_gaps_of_mixed_shapes_are_their_definition(obs, mode, stand, H, seed):
         assert g >= w - 1e-9
         if w <= 0:
             assert g == pytest.approx(w, abs=1e-9)
+
+
+def _depths(ctx, ob, t, pos, v, stand, taus, slack):
+    """Depth (largest n . r - c over the hull's sides, negative inside) of the robot moving
+    at ``v`` (standing after ``stand`` s) in the enlarged hull of ``ob`` at the instants
+    ``taus``, with the hull grown by ``slack`` unless the robot starts inside the grown hull
+    (then not grown)."""
+    n, c = ctx.hull_hp(ob, 0.0)
+    r0 = pos - (ob.q + ob.v * (t - ob.t))
+    grow = 0.0 if np.max(n @ r0 - c - slack) < 0 else slack
+    moved = np.minimum(taus, stand)
+    rel = r0[None, :] + v[None, :] * moved[:, None] - ob.v[None, :] * taus[:, None]
+    return np.max(rel @ n.T - c[None, :] - grow, axis=1)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(obs=st.lists(st.tuples(st.floats(-3, 3), st.floats(-3, 3), st.floats(-1.5, 1.5),
+                              st.floats(-1.5, 1.5), _shapes), min_size=1, max_size=4),
+       mode=st.sampled_from(["bbox", "offset"]), slack=st.sampled_from([0.0, 0.1]),
+       stand=st.booleans(), seed=st.integers(0, 2**16))
+# the robot 0.05 m outside an enlarged square (in the ring of slack 0.1), and 0.3 m inside one
+@example(obs=[(1.35, 0.0, -0.5, 0.0, SQ), (-1.0, 0.2, 0.3, 0.4, SQ)], mode="bbox", slack=0.1,
+         stand=True, seed=1)
+def test_contact_keys_are_their_definition(obs, mode, slack, stand, seed):
+    # the compiled contact keys (VOStrategy._contacts), pair by pair, against the depth of the
+    # robot in the enlarged hull sampled finely in time: the first entry for a robot outside,
+    # minus the time to leave it for one inside, inf when it never enters
+    rng = np.random.default_rng(seed)
+    pos, H, G = np.array([50.0, 50.0]), 1.5, 15001
+    dyn = [mover([50 + x, 50 + y], [vx, vy], shape=shape) for x, y, vx, vy, shape in obs]
+    scn = scene(dyn, start=pos.tolist(), margin=0.3, enlarge=mode, max_speed=2.0)
+    ctx = DynamicContext.from_problem(scn)
+    vo = VOStrategy(ctx, horizon=H, slack=slack)
+    known = _sensed(scn)
+    V = rng.uniform(-2.0, 2.0, (10, 2))
+    st_ = rng.uniform(0.0, H, 10) if stand else np.full(10, H)
+    k, idx = vo._contacts(0.0, pos, V, known, st_ if stand else None)
+    taus = np.linspace(0.0, H, G)
+    step = H / (G - 1)
+    for ob in known:
+        col = np.flatnonzero(idx == ob.index)
+        for i, v in enumerate(V):
+            d = _depths(ctx, ob, 0.0, pos, v, st_[i], taus, slack)
+            got = float(k[i, col[0]]) if len(col) else math.inf
+            if abs(d[0]) < 1e-6:
+                continue  # starts on the boundary: either answer is right
+            if d[0] < 0:  # inside: minus the time to leave, within the moving part
+                moving = taus <= st_[i]
+                out = np.flatnonzero(moving & (d >= 0))
+                want = -(taus[out[0]] if len(out) else st_[i])
+                assert got == pytest.approx(want, abs=step + 1e-9)
+            elif math.isinf(got):
+                assert d.min() > -1e-9  # never enters
+            else:
+                j = int(np.ceil(got / step - 1e-9))
+                assert 0 <= got <= H
+                assert d[:max(j - 1, 0)].min(initial=np.inf) > -1e-9  # not in before
+                # at the boundary then (the depth moves by at most 2 + 1.5 * sqrt(2) m/s)
+                assert np.abs(d[max(j - 1, 0):j + 2]).min() <= 4.2 * step

@@ -397,3 +397,208 @@ def min_gaps(N, C, rows, r0, u, V, move, taus):
                     lo = best
         out[i] = lo
     return out
+
+
+@njit(cache=True)
+def _clip_hull(N, C, r, grow, px, py, wx, wy, span, eps):
+    """Cyrus-Beck clip of the relative segment ``p + w tau``, ``tau`` in ``[0, span]``,
+    against table row ``r``'s hull (its real sides moved out by ``grow``): (lo, hi) of the
+    contact interval, whether there is one (longer than ``eps``), and whether ``p`` is
+    inside already."""
+    lo = -np.inf
+    hi = np.inf
+    never = False
+    inside = True
+    for e in range(N.shape[0]):
+        nx = N[e, r, 0]
+        ny = N[e, r, 1]
+        c = C[e, r]
+        if abs(nx) + abs(ny) > 0.0:
+            c = c + grow
+        num = c - (nx * px + ny * py)
+        den = nx * wx + ny * wy
+        if den < 0.0:
+            lo = max(lo, num / den)
+        else:
+            lo = max(lo, 0.0)
+            if den > 0.0:
+                hi = min(hi, num / den)
+            elif num <= 0.0:
+                never = True
+        if not num > 0.0:
+            inside = False
+    hi = min(hi, span)
+    return lo, hi, (hi - lo > eps) and not never, inside
+
+
+@njit(cache=True)
+def contact_keys(N, C, R, rows, slack, r0, u, V, stand, H, eps):
+    """First predicted contact of each candidate velocity with each sensed obstacle.
+
+    The kernel of :meth:`gwac.online.vo.VOStrategy.contact_keys`: candidate ``i`` moves at
+    ``V[i]`` for ``stand[i]`` seconds and then stands until ``H``; obstacle ``m`` (table row
+    ``rows[m]``, the robot at ``r0[m]`` relative to its reference point now) moves at
+    ``u[m]``. Each piece of the relative motion is clipped exactly against the enlarged hull
+    (Cyrus-Beck) only when its closest approach comes within the hull's circumradius
+    ``R[rows[m]]``. The hull is grown by ``slack`` unless the robot is already inside the
+    grown hull (then it may move out of the ring).
+
+    Parameters
+    ----------
+    N : numpy.ndarray, shape (E, R, 2)
+        Outward unit normals of the padded half-plane table (padding sides ``n = 0``).
+    C : numpy.ndarray, shape (E, R)
+        Their offsets.
+    R : numpy.ndarray, shape (R,)
+        Circumradius of each row's hull around its reference point.
+    rows : numpy.ndarray of int, shape (M,)
+        Table rows of the obstacles.
+    slack : float
+        Growth of the hulls, m.
+    r0 : numpy.ndarray, shape (M, 2)
+        The robot relative to each obstacle's reference point now.
+    u : numpy.ndarray, shape (M, 2)
+        The obstacles' velocities.
+    V : numpy.ndarray, shape (n, 2)
+        The candidate velocities.
+    stand : numpy.ndarray, shape (n,)
+        Seconds after which each candidate stands (at most ``H``).
+    H : float
+        The horizon, s.
+    eps : float
+        Shortest contact interval, s (shorter ones are touches).
+
+    Returns
+    -------
+    numpy.ndarray, shape (n, M)
+        Seconds to the first contact (``inf``: none within ``H``); for an obstacle whose
+        hull already holds the robot, minus the seconds the candidate takes to leave it.
+    """
+    n = V.shape[0]
+    M = rows.shape[0]
+    E = N.shape[0]
+    k = np.full((n, M), np.inf)
+    for m in range(M):
+        r = rows[m]
+        rx = r0[m, 0]
+        ry = r0[m, 1]
+        ux = u[m, 0]
+        uy = u[m, 1]
+        grow = 0.0
+        if slack != 0.0:  # no slack for a robot already in the ring
+            ring = True
+            for e in range(E):
+                nx = N[e, r, 0]
+                ny = N[e, r, 1]
+                real = abs(nx) + abs(ny) > 0.0
+                if real and not C[e, r] - (nx * rx + ny * ry) + slack > 0.0:
+                    ring = False
+                    break
+            if not ring:
+                grow = slack
+        rad = R[r] + grow
+        rad2 = rad * rad
+        UR = ux * rx + uy * ry
+        UU = ux * ux + uy * uy
+        RR = rx * rx + ry * ry
+        for i in range(n):
+            vx = V[i, 0]
+            vy = V[i, 1]
+            b = (vx * rx + vy * ry) - UR
+            VU = vx * ux + vy * uy
+            ww = (vx * vx + vy * vy) - 2.0 * VU + UU
+            Ts = stand[i]
+            # moving part: r0 + w tau, tau in [0, Ts], w = v - u
+            tau = -b / ww if ww > 0.0 else 0.0
+            tau = min(max(tau, 0.0), Ts)
+            if RR + tau * (2.0 * b + ww * tau) <= rad2:
+                lo, hi, hit, inside = _clip_hull(N, C, r, grow, rx, ry, vx - ux, vy - uy,
+                                                 Ts, eps)
+                if hit:
+                    k[i, m] = -hi if inside else lo
+            # standing part: from s = r0 + w Ts, s - u tau, tau in [0, H - Ts]
+            if Ts < H:
+                ss = RR + 2.0 * Ts * b + Ts * Ts * ww
+                bs = -(UR + Ts * (VU - UU))
+                span = H - Ts
+                tau = -bs / UU if UU > 0.0 else 0.0
+                tau = min(max(tau, 0.0), span)
+                if ss + tau * (2.0 * bs + UU * tau) <= rad2:
+                    sx = rx + (vx - ux) * Ts
+                    sy = ry + (vy - uy) * Ts
+                    lo, hi, hit, inside = _clip_hull(N, C, r, grow, sx, sy, -ux, -uy,
+                                                     span, eps)
+                    if hit and lo + Ts < k[i, m]:
+                        k[i, m] = lo + Ts
+    return k
+
+
+@njit(cache=True)
+def shortest_from_first(n, ii, jj, w):
+    """Dijkstra from node 0 on the undirected graph of ``n`` nodes and edges
+    ``(ii[e], jj[e])`` of weights ``w[e] > 0`` (each edge given once).
+
+    What :func:`scipy.sparse.csgraph.dijkstra` (``directed=False, indices=0,
+    return_predecessors=True``) gives, without its set-up cost on the small, dense graphs of
+    a local detour: the nearest unsettled node is settled next (the lowest-numbered on a tie)
+    and a predecessor changes only on a strictly shorter distance.
+
+    Parameters
+    ----------
+    n : int
+        Number of nodes.
+    ii, jj : numpy.ndarray of int, shape (m,)
+        The edges' ends.
+    w : numpy.ndarray, shape (m,)
+        Their lengths.
+
+    Returns
+    -------
+    dist : numpy.ndarray, shape (n,)
+        Distance from node 0 (``inf``: not reachable).
+    pred : numpy.ndarray of int, shape (n,)
+        The node before each on its shortest path (-9999 for node 0 and unreachable ones,
+        as scipy gives).
+    """
+    m = ii.shape[0]
+    ptr = np.zeros(n + 1, dtype=np.int64)
+    for e in range(m):
+        ptr[ii[e] + 1] += 1
+        ptr[jj[e] + 1] += 1
+    for v in range(n):
+        ptr[v + 1] += ptr[v]
+    fill = ptr[:-1].copy()
+    adj = np.empty(2 * m, dtype=np.int64)
+    aw = np.empty(2 * m)
+    for e in range(m):
+        a, b = ii[e], jj[e]
+        adj[fill[a]] = b
+        aw[fill[a]] = w[e]
+        fill[a] += 1
+        adj[fill[b]] = a
+        aw[fill[b]] = w[e]
+        fill[b] += 1
+    dist = np.full(n, np.inf)
+    pred = np.full(n, -9999, dtype=np.int64)
+    done = np.zeros(n, dtype=np.bool_)
+    if n == 0:
+        return dist, pred
+    dist[0] = 0.0
+    for _ in range(n):
+        u = -1
+        best = np.inf
+        for v in range(n):
+            if not done[v] and dist[v] < best:
+                best = dist[v]
+                u = v
+        if u < 0:
+            break
+        done[u] = True
+        for a in range(ptr[u], ptr[u + 1]):
+            v = adj[a]
+            if not done[v]:
+                nd = best + aw[a]
+                if nd < dist[v]:
+                    dist[v] = nd
+                    pred[v] = u
+    return dist, pred

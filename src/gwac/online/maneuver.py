@@ -11,12 +11,11 @@ import functools
 import math
 
 import numpy as np
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import dijkstra
 
 from ..geometry.convex import convex_hull
 from ..geometry.polygons import in_world, obstacles_containing
 from ..geometry.predicates import pack_polygons, points_strictly_inside, segments_free
+from ._kernels import shortest_from_first
 from .context import DynamicContext
 from .decision import Decision, _pt
 from .forbidden import ForbiddenMap, _in_slack_ring, forbidden_map
@@ -221,16 +220,11 @@ def _local_dijkstra(ctx, pos, route: Route, shapes, radius, xmin, ymin, xmax, ym
         put = todo & shared
         pairs.state[gi[put], gj[put]] = val[put]
         free[sel] = val
-    # the free edges, row by row (``ii`` ascending, ``jj`` ascending in a row): the CSR
-    # arrays of ``csr_matrix((w, (ii, jj)))``, built directly
+    # the free edges and their lengths: the graph's shortest paths from the robot (node 0)
     fi = np.flatnonzero(free)
     dd = P[fi] - Qp[fi]
     w = np.hypot(dd[:, 0], dd[:, 1])
-    w = np.where(w > 0, w, 1e-12)
-    indptr = np.zeros(n + 1, dtype=np.int64)
-    np.cumsum(np.bincount(ii[fi], minlength=n), out=indptr[1:])
-    m = csr_matrix((w, jj[fi], indptr), shape=(n, n))
-    dist, pred = dijkstra(m, directed=False, indices=0, return_predecessors=True)
+    dist, pred = shortest_from_first(n, ii[fi], jj[fi], np.where(w > 0, w, 1e-12))
     base = 1 + len(cand)
     best, bi = math.inf, -1
     for i in range(nseg):

@@ -21,8 +21,9 @@ are *free*:
   ``horizon`` seconds, the robot must stay outside every obstacle's enlarged convex shape
   (:meth:`DynamicContext.hull_hp`, grown by ``slack``; touching it is allowed). Relative to
   an obstacle the robot moves on straight pieces, so its first contact time is a half-plane
-  interval clip (Cyrus-Beck) per piece, computed for all candidates x obstacles x edges at
-  once with numpy (after a cheap bounding-circle test of each pair).
+  interval clip (Cyrus-Beck) per piece, computed for every candidate x obstacle pair in a
+  compiled kernel (:func:`gwac.online._kernels.contact_keys`), after a cheap bounding-circle
+  test of the pair.
 
 The *target* is the next vertex of the route (``route.points[1]``). When the straight segment
 from the robot to it is not free of the static obstacles (the robot has been pushed off its
@@ -78,7 +79,7 @@ import numpy as np
 from ..geometry.convex import offset_vertices
 from ..geometry.polygons import enlarge_polygon, in_world
 from ..geometry.predicates import segments_free
-from ._kernels import min_gaps
+from ._kernels import contact_keys, min_gaps
 from .context import DynamicContext
 from .decision import Decision, _pt
 from .kinds import DecisionKind, EventKind
@@ -351,57 +352,11 @@ class VOStrategy:
         idx, r0, u, rows = self._within_reach(t, pos, known, H, self.slack)
         if not len(idx):
             return none
-        # the slack, except for obstacles whose slack-grown shape already holds the robot
-        # (then it may move out of the ring): per obstacle, (M,)
-        slack = np.zeros(len(rows))
-        if self.slack:
-            Nm = self._N[:, rows]
-            real = np.abs(Nm).sum(axis=2) > 0
-            gap = self._C[:, rows] - (Nm[..., 0] * r0[:, 0] + Nm[..., 1] * r0[:, 1])
-            ring = ((gap + self.slack > 0) | ~real).all(axis=0)
-            slack = np.where(ring, 0.0, self.slack)
-        rad2 = (self._R[rows] + slack) ** 2
-        # relative motion: moving part r0 + w tau on [0, ts], w = v - u, then standing part
-        # r0 + w ts - u (tau - ts) on [ts, H]. A pair is clipped exactly only when a piece
-        # comes within the hull's circumradius (closest approach from dot products, (n, M)).
-        VR = V @ r0.T                                          # v . r0
-        VU = V @ u.T                                           # v . u
-        UR = np.einsum("mk,mk->m", u, r0)
-        UU = np.einsum("mk,mk->m", u, u)
-        RR = np.einsum("mk,mk->m", r0, r0)
-        VV = np.einsum("ck,ck->c", V, V)
-        k = np.full((len(V), len(idx)), np.inf)
-        # moving part
-        b = VR - UR[None, :]
-        ww = VV[:, None] - 2.0 * VU + UU[None, :]
-        Tm = ts_c[:, None]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            tau = np.clip(np.where(ww > 0, -b / ww, 0.0), 0.0, Tm)
-        d2 = RR[None, :] + tau * (2.0 * b + ww * tau)
-        ci, mi = np.nonzero(d2 <= rad2[None, :])
-        if len(ci):
-            lo, hi, contact, inside = self._clip(rows[mi], slack[mi], r0[mi], V[ci] - u[mi],
-                                                 ts_c[ci])
-            k[ci, mi] = np.where(contact, np.where(inside, -hi, lo), np.inf)
-        # standing part, for the candidates that stop within the horizon
-        cs = np.flatnonzero(ts_c < H)
-        if len(cs):
-            Ts = ts_c[cs][:, None]
-            # start s = r0 + w ts: s . s and -u . s
-            ss = (RR[None, :] + 2.0 * Ts * b[cs] + Ts * Ts * ww[cs])
-            bs = -(UR[None, :] + Ts * (VU[cs] - UU[None, :]))
-            span = H - Ts
-            with np.errstate(divide="ignore", invalid="ignore"):
-                tau = np.clip(np.where(UU[None, :] > 0, -bs / UU[None, :], 0.0), 0.0, span)
-            d2 = ss + tau * (2.0 * bs + UU[None, :] * tau)
-            si, mi = np.nonzero(d2 <= rad2[None, :])
-            if len(si):
-                ci = cs[si]
-                start = r0[mi] + (V[ci] - u[mi]) * ts_c[ci][:, None]
-                lo, hi, contact, _ = self._clip(rows[mi], slack[mi], start, -u[mi],
-                                                H - ts_c[ci])
-                key = np.where(contact, lo + ts_c[ci], np.inf)
-                k[ci, mi] = np.minimum(k[ci, mi], key)
+        # compiled (gwac.online._kernels.contact_keys): per pair, the moving part and then
+        # the standing part, each clipped exactly against the hull when it comes within the
+        # hull's circumradius; the slack counts except where the robot is already in the ring
+        k = contact_keys(self._N, self._C, self._R, rows, float(self.slack), r0, u,
+                         np.ascontiguousarray(V), np.ascontiguousarray(ts_c), H, _TIME_EPS)
         return k, idx
 
     def gaps(self, t: float, pos, velocities, known: list[Sensed], stand=None,
@@ -466,28 +421,6 @@ class VOStrategy:
             taus[None, :], np.asarray(stand, dtype=float)[:, None])          # (n, S)
         return min_gaps(self._N, self._C, rows, r0, u, np.ascontiguousarray(V),
                         np.ascontiguousarray(move), taus)
-
-    def _clip(self, rows, slack, r, w, span):
-        """Cyrus-Beck clip of P relative segments ``r + w tau``, ``tau`` in ``[0, span]``,
-        against the enlarged hulls of table ``rows`` (grown by ``slack``): (lo, hi) of the
-        contact interval, whether there is one, and whether ``r`` is inside already."""
-        N = self._N[:, rows]                                  # (E, P, 2), edge-major
-        C = self._C[:, rows]
-        if self.slack:
-            C = C + slack[None, :] * (np.abs(N).sum(axis=2) > 0)
-        # inside edge e at time tau when den * tau < num
-        num = C - (N[..., 0] * r[:, 0] + N[..., 1] * r[:, 1])
-        den = N[..., 0] * w[:, 0] + N[..., 1] * w[:, 1]
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            lam = num / den
-        neg = den < 0
-        lo = np.where(neg, lam, 0.0).max(axis=0)               # (P,), at least 0
-        pos_ = den > 0
-        hi = np.minimum(np.where(pos_, lam, np.inf).min(axis=0), span)
-        never = (~neg & ~pos_ & (num <= 0)).any(axis=0)
-        contact = (hi - lo > _TIME_EPS) & ~never
-        inside = (num > 0).all(axis=0)
-        return lo, hi, contact, inside
 
     # -- replanning ---------------------------------------------------------------------
     def _replan(self, pos: np.ndarray, goal: np.ndarray) -> np.ndarray | None:
