@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import shapely
-from hypothesis import HealthCheck, example, given, settings
+from hypothesis import HealthCheck, assume, example, given, settings
 from hypothesis import strategies as st
 
 from gwac.api import simulate
@@ -571,6 +571,10 @@ def _depths(ctx, ob, t, pos, v, stand, taus, slack):
 # the robot 0.05 m outside an enlarged square (in the ring of slack 0.1), and 0.3 m inside one
 @example(obs=[(1.35, 0.0, -0.5, 0.0, SQ), (-1.0, 0.2, 0.3, 0.4, SQ)], mode="bbox", slack=0.1,
          stand=True, seed=1)
+# a person passing the robot so that only a corner of its slack-grown shape reaches it (the
+# corners move out by more than the slack)
+@example(obs=[(0.0, 0.0, 0.0, 0.0, SQ), (-0.25, -1.625, 0.75, 1.375, HEXAGON)], mode="bbox",
+         slack=0.1, stand=False, seed=0)
 def test_contact_keys_are_their_definition(obs, mode, slack, stand, seed):
     # the compiled contact keys (VOStrategy._contacts), pair by pair, against the depth of the
     # robot in the enlarged hull sampled finely in time: the first entry for a robot outside,
@@ -607,3 +611,26 @@ def test_contact_keys_are_their_definition(obs, mode, slack, stand, seed):
                 assert d[:max(j - 1, 0)].min(initial=np.inf) > -1e-9  # not in before
                 # at the boundary then (the depth moves by at most 2 + 1.5 * sqrt(2) m/s)
                 assert np.abs(d[max(j - 1, 0):j + 2]).min() <= 4.2 * step
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(obs=st.lists(st.tuples(st.floats(-2.5, 2.5), st.floats(-2.5, 2.5), st.floats(-1.5, 1.5),
+                              st.floats(-1.5, 1.5)), min_size=6, max_size=12),
+       near=st.sampled_from([0.3, 0.5]))
+def test_the_near_first_evade_takes_the_clearest_move_soon_then_later(obs, near):
+    # with evade_near, the clearance evade ranks by the gap over the next `near` seconds
+    # first (up to the buffer), and only among equals by the gap over the evade horizon
+    pos = np.array([50.0, 50.0])
+    dyn = [mover([50 + x, 50 + y], [vx, vy], shape=HEXAGON) for x, y, vx, vy in obs]
+    scn = scene(dyn, start=pos.tolist(), margin=0.3, enlarge="offset", max_speed=2.0)
+    ctx = DynamicContext.from_problem(scn)
+    vo = VOStrategy(ctx, evade="clearance", buffer=0.1, evade_near=near)
+    known = _sensed(scn)
+    d = vo.decide(0.0, Route([pos, [95.0, 50.0]]), known)
+    assume(not vo.last["free"].any())
+    assert d.kind == "evade"
+    V, ok, i = vo.last["velocities"], vo.last["static_ok"], vo.last["chosen"]
+    soon = np.round(np.minimum(vo.gaps(0.0, pos, V, known, horizon=near), 0.1), 3)
+    deep = np.round(np.minimum(vo.gaps(0.0, pos, V, known), 0.1), 3)
+    assert soon[i] == soon[ok].max()
+    assert deep[i] == deep[ok & (soon == soon[i])].max()

@@ -432,7 +432,7 @@ def _clip_hull(N, C, r, grow, px, py, wx, wy, span, eps):
 
 
 @njit(cache=True)
-def contact_keys(N, C, R, rows, slack, r0, u, V, stand, H, eps):
+def contact_keys(N, C, R, Rs, rows, slack, r0, u, V, stand, H, eps):
     """First predicted contact of each candidate velocity with each sensed obstacle.
 
     The kernel of :meth:`gwac.online.vo.VOStrategy.contact_keys`: candidate ``i`` moves at
@@ -440,8 +440,8 @@ def contact_keys(N, C, R, rows, slack, r0, u, V, stand, H, eps):
     ``rows[m]``, the robot at ``r0[m]`` relative to its reference point now) moves at
     ``u[m]``. Each piece of the relative motion is clipped exactly against the enlarged hull
     (Cyrus-Beck) only when its closest approach comes within the hull's circumradius
-    ``R[rows[m]]``. The hull is grown by ``slack`` unless the robot is already inside the
-    grown hull (then it may move out of the ring).
+    ``R[rows[m]]`` (``Rs[rows[m]]`` for the grown hull). The hull is grown by ``slack``
+    unless the robot is already inside the grown hull (then it may move out of the ring).
 
     Parameters
     ----------
@@ -451,6 +451,9 @@ def contact_keys(N, C, R, rows, slack, r0, u, V, stand, H, eps):
         Their offsets.
     R : numpy.ndarray, shape (R,)
         Circumradius of each row's hull around its reference point.
+    Rs : numpy.ndarray, shape (R,)
+        The same of the hulls grown by ``slack`` (its sides moved out by it: a corner moves
+        farther than ``slack``).
     rows : numpy.ndarray of int, shape (M,)
         Table rows of the obstacles.
     slack : float
@@ -496,7 +499,7 @@ def contact_keys(N, C, R, rows, slack, r0, u, V, stand, H, eps):
                     break
             if not ring:
                 grow = slack
-        rad = R[r] + grow
+        rad = Rs[r] if grow != 0.0 else R[r]
         rad2 = rad * rad
         UR = ux * rx + uy * ry
         UU = ux * ux + uy * uy

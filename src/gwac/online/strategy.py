@@ -39,7 +39,7 @@ from .kinds import DecisionKind, EventKind
 from .route import Route, Sensed
 
 __all__ = ["Strategy", "GwacStrategy", "SteerStrategy", "STRATEGIES", "STEER_BUFFER",
-           "make_strategy"]
+           "STEER_EVADE_NEAR", "make_strategy"]
 
 #: the clearance buffer of the ``gwac`` strategy's steering in a crowd
 #: (:class:`~gwac.online.vo.VOStrategy`'s ``buffer`` options): of the free velocities, one
@@ -49,6 +49,15 @@ __all__ = ["Strategy", "GwacStrategy", "SteerStrategy", "STRATEGIES", "STEER_BUF
 #: free velocity that passed closest, and a person who turned (seen one sensing period
 #: late) stepped into the margin (docs/online.md#crowds).
 STEER_BUFFER = {"buffer": 0.1, "buffer_horizon": 0.5, "buffer_cost": 2.0}
+
+#: seconds of the first look of the ``gwac`` strategy's clearance-keeping evade in a crowd
+#: (:class:`~gwac.online.vo.VOStrategy`'s ``evade_near``): when no velocity is free, the move
+#: that keeps clearest of the enlarged shapes over the next 0.5 s comes first, and the one
+#: least deep over the 1.5 s horizon only among those. Ranked by the 1.5 s alone, the evade
+#: took moves predicted to enter a margin within 0.5 s when some stayed out, to avoid a
+#: deeper contact a second later that the decisions in between could still avoid
+#: (docs/online.md#crowds).
+STEER_EVADE_NEAR = 0.5
 
 
 @runtime_checkable
@@ -93,7 +102,8 @@ class GwacStrategy:
     reference points) -- the robot steers instead, one sensing period at a time, with
     the ``vo`` strategy's velocity choice (:class:`gwac.online.vo.VOStrategy`) along the same
     global path, but with its ``evade="clearance"`` rule when no velocity is free (the move
-    that goes least deep into the obstacles' margins over the next 1.5 s) and a clearance
+    that keeps clearest of the obstacles' margins over the next 0.5 s, :data:`STEER_EVADE_NEAR`,
+    and among those the least deep over the next 1.5 s) and a clearance
     buffer (:data:`STEER_BUFFER`: of the free velocities, those that pass closer than 0.1 m
     in the next 0.5 s give up some progress). A ``crowd`` event
     is logged when it starts steering (``steering: true``, with the number ``sensed`` in
@@ -177,6 +187,7 @@ class GwacStrategy:
             from .vo import VOStrategy  # the crowd steering
 
             self._steer = VOStrategy(self.ctx, evade="clearance", foresight=self.foresight,
+                                     evade_near=STEER_EVADE_NEAR,
                                      **{**STEER_BUFFER, "buffer": self.buffer})
         return self._steer
 

@@ -132,6 +132,13 @@ class VOStrategy:
         baseline's rule), or the one least deep in the enlarged shapes over ``evade_horizon``.
     evade_horizon : float, optional
         Seconds over which ``evade="clearance"`` compares the candidates (default 1.5).
+    evade_near : float, optional
+        When given, seconds (> 0) of a first, shorter look of ``evade="clearance"``: the
+        candidates are ranked by how far they keep out of the enlarged shapes over the next
+        ``evade_near`` seconds first (up to ``buffer``), and only among equals by the gap over
+        ``evade_horizon`` (default: none, the ``evade_horizon`` only). A contact soon is
+        certain, a later one may be avoided by the decisions in between. The ``gwac``
+        strategy's steering uses 0.5 s (:data:`gwac.online.strategy.STEER_EVADE_NEAR`).
     foresight : float, optional
         When given, seconds (longer than ``horizon``) that the free candidates are checked
         for too; those that stay free that long are preferred, if any (default: none).
@@ -173,24 +180,27 @@ class VOStrategy:
                  horizon: float = 3.0, stop_time: float | None = None, slack: float = 0.0,
                  accelerate_hold: float = 1.0, problem: Any = None, evade: str = "latest",
                  evade_horizon: float = 1.5, foresight: float | None = None,
-                 buffer: float = 0.0, buffer_horizon: float = 0.5, buffer_cost: float = 2.0):
+                 buffer: float = 0.0, buffer_horizon: float = 0.5, buffer_cost: float = 2.0,
+                 evade_near: float | None = None):
         if (headings < 1 or speeds < 1 or evade not in ("latest", "clearance")
                 or (foresight is not None and not foresight > horizon)
-                or not buffer >= 0.0 or not buffer_horizon > 0.0 or not buffer_cost >= 0.0):
+                or not buffer >= 0.0 or not buffer_horizon > 0.0 or not buffer_cost >= 0.0
+                or (evade_near is not None and not evade_near > 0.0)):
             from ..errors import OptionError
 
             raise OptionError(f"vo needs at least one heading and one speed, evade "
                               f"'latest' or 'clearance', a foresight longer than the "
                               f"horizon, a buffer and buffer_cost >= 0 and a buffer_horizon "
-                              f"> 0, got headings={headings}, speeds={speeds}, "
-                              f"evade={evade!r}, foresight={foresight!r}, buffer={buffer!r}, "
-                              f"buffer_horizon={buffer_horizon!r}, "
-                              f"buffer_cost={buffer_cost!r}")
+                              f"and evade_near > 0, got headings={headings}, "
+                              f"speeds={speeds}, evade={evade!r}, foresight={foresight!r}, "
+                              f"buffer={buffer!r}, buffer_horizon={buffer_horizon!r}, "
+                              f"buffer_cost={buffer_cost!r}, evade_near={evade_near!r}")
         self.evade = evade
         self.buffer = float(buffer)
         self.buffer_horizon = float(buffer_horizon)
         self.buffer_cost = float(buffer_cost)
         self.evade_horizon = float(evade_horizon)
+        self.evade_near = None if evade_near is None else float(evade_near)
         self.foresight = None if foresight is None else float(foresight)
         self.ctx = ctx
         self.horizon = float(horizon)
@@ -215,6 +225,7 @@ class VOStrategy:
         self._C = np.ones((1, 0))
         self._R = np.zeros(0)
         self._Rb = np.zeros(0)  # the same, of the shapes grown by ``buffer``
+        self._Rs = np.zeros(0)  # the same, of the shapes grown by ``slack``
         self._known_key: tuple | None = None
         self._known_arr: tuple | None = None
         self._state: tuple | None = None
@@ -260,6 +271,7 @@ class VOStrategy:
             hps = list(self._hps)
             radii = list(self._R)
             radii_b = list(self._Rb)
+            radii_s = list(self._Rs)
             for ob in new:
                 n, c = self.ctx.hull_hp(ob, 0.0)
                 self._table[ob.index] = len(hps)
@@ -268,6 +280,8 @@ class VOStrategy:
                 radii.append(_circumradius(n, c, ob, self.ctx))
                 radii_b.append(_circumradius(n, c, ob, self.ctx, self.buffer)
                                if self.buffer else radii[-1])
+                radii_s.append(_circumradius(n, c, ob, self.ctx, self.slack)
+                               if self.slack else radii[-1])
             E = max(len(c) for _, c in hps)
             N = np.zeros((E, len(hps), 2))
             C = np.ones((E, len(hps)))  # padding: 0 . x <= 1, always true
@@ -276,6 +290,7 @@ class VOStrategy:
                 C[:len(c), r] = c
             self._N, self._C, self._R = N, C, np.asarray(radii, dtype=float)
             self._Rb = np.asarray(radii_b, dtype=float)
+            self._Rs = np.asarray(radii_s, dtype=float)
         return np.fromiter((self._table[ob.index] for ob in known), dtype=np.int64,
                            count=len(known))
 
@@ -294,15 +309,15 @@ class VOStrategy:
         return self._known_arr[:5]
 
     def _within_reach(self, t: float, pos: np.ndarray, known: list[Sensed], H: float,
-                      pad: float = 0.0, buffered: bool = False):
+                      grown: str | None = None):
         """(index, robot relative to the reference point, velocity, table row) of the sensed
         obstacles that can come within reach of the robot in ``H`` seconds (their enlarged
-        shapes' circumradius, or with ``buffered`` that of the shapes grown by ``buffer``,
-        grown by ``pad``); the others are left out."""
+        shapes' circumradius, or with ``grown`` ``"buffer"`` or ``"slack"`` that of the
+        shapes grown by it); the others are left out."""
         idx, q, u, ts, rows = self._arrays(known)
         r0 = pos[None, :] - (q + u * (t - ts)[:, None])
-        R = self._Rb if buffered else self._R
-        reach = (self.ctx.max_speed + np.hypot(u[:, 0], u[:, 1])) * H + R[rows] + pad
+        R = {None: self._R, "buffer": self._Rb, "slack": self._Rs}[grown]
+        reach = (self.ctx.max_speed + np.hypot(u[:, 0], u[:, 1])) * H + R[rows]
         near = np.flatnonzero(np.hypot(r0[:, 0], r0[:, 1]) <= reach)
         return idx[near], r0[near], u[near], rows[near]
 
@@ -349,13 +364,14 @@ class VOStrategy:
         none = (np.full((len(V), 0), np.inf), np.zeros(0, dtype=np.int64))
         if not known:
             return none
-        idx, r0, u, rows = self._within_reach(t, pos, known, H, self.slack)
+        idx, r0, u, rows = self._within_reach(t, pos, known, H,
+                                              "slack" if self.slack else None)
         if not len(idx):
             return none
         # compiled (gwac.online._kernels.contact_keys): per pair, the moving part and then
         # the standing part, each clipped exactly against the hull when it comes within the
         # hull's circumradius; the slack counts except where the robot is already in the ring
-        k = contact_keys(self._N, self._C, self._R, rows, float(self.slack), r0, u,
+        k = contact_keys(self._N, self._C, self._R, self._Rs, rows, float(self.slack), r0, u,
                          np.ascontiguousarray(V), np.ascontiguousarray(ts_c), H, _TIME_EPS)
         return k, idx
 
@@ -414,7 +430,8 @@ class VOStrategy:
             return np.full(len(V), np.inf)
         # with a buffer, the gaps below it count too: obstacles within reach of the shapes
         # grown by it
-        idx, r0, u, rows = self._within_reach(t, pos, known, H, buffered=bool(self.buffer))
+        idx, r0, u, rows = self._within_reach(t, pos, known, H,
+                                              "buffer" if self.buffer else None)
         if not len(idx):
             return np.full(len(V), np.inf)
         move = np.broadcast_to(taus, (len(V), len(taus))) if stand is None else np.minimum(
@@ -611,11 +628,16 @@ class VOStrategy:
         late = np.zeros(len(cand)) if some_free else key[cand]
         # evade="clearance": before that, the least deep in the enlarged shapes over
         # evade_horizon (the same, ``buffer``, for all those that keep that far out of them
-        # that long), to the millimetre
+        # that long), to the millimetre; with evade_near, before that the same over the
+        # next evade_near seconds
         deep = np.zeros(len(cand))
+        soon = np.zeros(len(cand))
         if not some_free and self.evade == "clearance":
             deep = np.round(np.minimum(self.gaps(t, pos, V[cand], known, stand[cand]),
                                        self.buffer), 3)
+            if self.evade_near:
+                soon = np.round(np.minimum(self.gaps(t, pos, V[cand], known, stand[cand],
+                                                     self.evade_near), self.buffer), 3)
         # buffer: a free candidate that comes closer than ``buffer`` to the enlarged shapes
         # within buffer_horizon gives up buffer_cost m/s of progress per metre it falls short
         # (a person who turns is seen one sensing period late); only those that could still
@@ -627,12 +649,13 @@ class VOStrategy:
             near = np.minimum(self.gaps(t, pos, V[top], known, stand[top],
                                         self.buffer_horizon), self.buffer)
             progress[top] = np.round(progress[top] - self.buffer_cost * (self.buffer - near), 9)
-        # best: least deep, latest contact (all inf when free), most progress, slowest, then
+        # best: least deep soon, least deep, latest contact (all inf when free), most
+        # progress, slowest, then
         # the nearest to the last velocity (of two mirror images about the target direction,
         # keep the side taken: no zigzag), then the first heading
         dev = np.round(np.hypot(*(V[cand] - self._v_last).T), 9)
         order = np.lexsort((self._cand_heading[cand], dev, sp[cand], -progress[cand], -late,
-                            -deep))
+                            -deep, -soon))
         i = int(cand[order[0]])
         if some_free and self.foresight:
             i = self._foreseen(t, pos, V, known, target, dist, cand[order], i)
