@@ -7,33 +7,44 @@ from where the robot actually was at an earlier time ``T``, does **any** motion 
 robot's speed limit keep it out of every margin from ``T`` until shortly after the contact
 (``t_v + --after``), knowing exactly how every person will move (the scene's ground truth)?
 
-The answer is computed on a grid, liberally, so that a "no" is certain:
+The answer is computed on a grid, twice.
 
-* a grid cell (``--cell`` m, default 0.02) counts as free at an instant unless its whole
+**Certain doom** (a liberal check: every approximation adds room, so when even this grid
+robot has nowhere to go, no real robot had):
+
+* a grid cell (``--cell`` m, default 0.005) counts as free at an instant unless its whole
   square is closer than ``margin - tol`` to a person (its centre is closer than that minus
   half the cell's diagonal), and unless it is out of the world by more than that;
-* the robot may move from a cell to every cell whose centre is within
-  ``max_speed * dt`` plus a cell diagonal, every ``dt`` (``--dt``, default 0.05 s);
-* people are checked at those instants only (not in between); a person who appears after
-  ``T``, or whose margin holds the robot at ``T``, is left out (a person who appears with
-  the robot in its margin is the unavoidable case, and that contact lasts until the robot
-  is out).
+* the robot may move from a cell to every cell whose centre is within ``max_speed * dt``
+  plus a cell diagonal, every ``dt`` (``--dt-liberal``, default 0.1 s);
+* people are checked at those instants only (not in between); a person whose margin holds
+  the robot at ``T`` is left out (that contact may be the unavoidable one, going on), and so
+  is one who appears later somewhere the robot may be then.
 
-Every approximation adds room, so when even the grid robot has nowhere to go, no real robot
-had: the violation was **doomed** from ``T`` on. For each violation the script scans ``T``
-backwards in sensing periods from the contact, and reports the *point of no return*: the
-earliest ``T`` (at most ``--back`` s before) from which it was doomed, and whether it was
-doomed from the run's start (then no robot could have avoided it, whatever it did). A
-violation that is not doomed even from one period before the contact was avoidable up to
-the last decision.
+**Certain escape** (a conservative check: every approximation takes room away): the robot
+moves straight between cell centres, at most ``max_speed`` fast, in steps of at most
+``--dt-strict`` (default 0.02 s); a centre counts as free only with enough to spare over the
+margin to keep it between the checks (a Lipschitz bound), and the first move, from where the
+robot really is, is checked exactly. When this grid robot keeps clear, a real one could
+have: the violation was **escapable** from ``T``.
+
+"Doomed" means that some avoidable contact (with anyone) comes by ``t_v + --after``;
+"escapable" that a motion keeps clear of everyone until then (not that no contact follows).
+For each violation the script goes back from the contact in sensing periods (at most
+``--back`` s): the earliest ``T`` from which it was doomed (the *point of no return*; at the
+run's start, no robot could have avoided it), and the latest ``T`` from which it was
+escapable. A robot that starts within the margin of someone (at ``T``) gives no certain
+escape from there, and the liberal check leaves that person out: such cases (contacts in a
+run's first decision) stay undecided.
 
 Usage::
 
     .venv/bin/python benchmarks/crowds.py --runs 48 --strategies gwac,vo --json rows.json
     .venv/bin/python benchmarks/crowd_hindsight.py rows.json [--strategy gwac] [--json out.json]
 
-It re-runs each run with avoidable violations (the scenes come from ``benchmarks/crowds.py``
-with the rows' seed and number of scenes), so it must use the same source tree as the rows.
+It re-runs each run with avoidable violations (its scene rebuilt by ``benchmarks/crowds.py``
+from the row, with ``--crowd``'s threshold) and stops if a run's violations are not the
+row's: it must use the same source tree and settings as the rows.
 """
 
 from __future__ import annotations
@@ -55,6 +66,13 @@ import crowds  # noqa: E402  (the benchmark's scenes)
 import gwac  # noqa: E402
 from gwac.geometry.polygons import tolerance  # noqa: E402
 from gwac.scenario.motion import track_of  # noqa: E402
+
+
+def _convex(poly: np.ndarray) -> bool:
+    """Whether the polygon's vertices turn one way only (convex, either orientation)."""
+    d = np.roll(poly, -1, axis=0) - poly
+    cross = d[:, 0] * np.roll(d, -1, axis=0)[:, 1] - d[:, 1] * np.roll(d, -1, axis=0)[:, 0]
+    return bool((cross >= -1e-12).all() or (cross <= 1e-12).all())
 
 
 def _dist_to_convex(P: np.ndarray, poly: np.ndarray) -> np.ndarray:
@@ -100,17 +118,23 @@ class Hindsight:
         self.vp = max((math.hypot(*leg.velocity) for o in scn.dynamic_obstacles
                        for leg in o.legs), default=0.0)
         self.statics = [np.asarray(p, float) for p in scn.static_obstacles]
+        for poly in [*(np.asarray(o.shape, float) for o in scn.dynamic_obstacles),
+                     *self.statics]:
+            if not _convex(poly):
+                raise ValueError("crowd_hindsight measures distances to convex shapes only")
 
     @staticmethod
-    def _grow(reach: np.ndarray, r: float) -> np.ndarray:
+    def _grow(reach: np.ndarray, r: float, liberal: bool) -> np.ndarray:
         """The cells whose centres are within ``r`` cells of a centre of ``reach`` (a
-        distance transform of the window around it, so the cost does not grow with ``r``)."""
+        distance transform of the window around it, so the cost does not grow with ``r``;
+        rounding taken towards more room when ``liberal``, less otherwise)."""
         ys, xs = np.nonzero(reach)
         k = int(math.ceil(r)) + 1
         j0, i0 = max(ys.min() - k, 0), max(xs.min() - k, 0)
         j1, i1 = min(ys.max() + k + 1, reach.shape[0]), min(xs.max() + k + 1, reach.shape[1])
         out = np.zeros_like(reach)
-        out[j0:j1, i0:i1] = ndimage.distance_transform_edt(~reach[j0:j1, i0:i1]) <= r + 1e-9
+        lim = r + 1e-9 if liberal else r - 1e-9
+        out[j0:j1, i0:i1] = ndimage.distance_transform_edt(~reach[j0:j1, i0:i1]) <= lim
         return out
 
     def escape_ends(self, pos0, T0: float, T1: float, liberal: bool) -> float | None:
@@ -127,8 +151,8 @@ class Hindsight:
         vanishes within the step, for whom one end is unchecked), and in the first step
         with what the robot's actual distance at ``T0`` leaves."""
         pos0 = np.asarray(pos0, float)
-        dt = self.dts[liberal]
-        steps = max(1, int(math.ceil((T1 - T0) / dt - 1e-9)))
+        steps = max(1, int(math.ceil((T1 - T0) / self.dts[liberal] - 1e-9)))
+        dt = (T1 - T0) / steps  # equal steps, none longer than asked
         step_r = self.vmax * dt + (2.0 * self.h if liberal else 0.0)
         R = steps * step_r + 2.0 * self.cell  # all it can reach
         n = int(math.ceil(R / self.cell))
@@ -144,7 +168,7 @@ class Hindsight:
                 return T0  # in a margin already: no certain escape from here
         x0, y0, x1, y1 = self.scn.world
         world = (X >= x0 - pad) & (X <= x1 + pad) & (Y >= y0 - pad) & (Y <= y1 + pad)
-        pts = np.column_stack([X.ravel(), Y.ravel()])
+        pts = np.column_stack([X.ravel(), Y.ravel()]) if self.statics else None
         for poly in self.statics:  # static obstacles do not move: once
             lo, hi = poly.min(axis=0) - need, poly.max(axis=0) + need
             sel = np.flatnonzero((pts[:, 0] >= lo[0]) & (pts[:, 0] <= hi[0]) &
@@ -163,8 +187,8 @@ class Hindsight:
                     pos0[None, :], self.tracks[i].polygon(T0))[0] < self.scn.margin)]
             pending = [i for i in range(len(self.tracks)) if T0 < self.tracks[i].appear <= T1]
         for k in range(1, steps + 1):
-            t = min(T0 + k * dt, T1)
-            reach = self._grow(reach, step_r / self.cell) & world
+            t = T1 if k == steps else T0 + k * dt
+            reach = self._grow(reach, step_r / self.cell, liberal) & world
             # those that appeared since the last step: left out when they may have appeared
             # with the robot in their margin (somewhere it can be then), else counted
             for i in [i for i in pending if self.tracks[i].appear <= t]:
@@ -205,7 +229,8 @@ class Hindsight:
         need = self.scn.margin + self.tol
         for tr, rad in zip(self.tracks, self.radius, strict=True):
             a, b = max(T0, tr.appear), min(t1, tr.disappear)
-            if a >= b or math.dist(tr.position(a), pos0) > rad + need + 2 * self.vmax * span + 1:
+            if a >= b or math.dist(tr.position(a), pos0) > (
+                    rad + need + (self.vmax + self.vp) * span + 2.0 * self.cell):
                 continue
             cuts = np.concatenate([[a], tr.breakpoints(a, b), [b]])
             shape = shapely.Polygon(np.asarray(tr.shape, float))
@@ -215,24 +240,35 @@ class Hindsight:
                 A, B = ru - tr.position(u), rw - tr.position(w)
                 lines = shapely.linestrings(np.stack([A, B], axis=1))
                 ok &= shapely.distance(lines, shape) >= need
+        if self.statics:  # the straight moves clear of the static obstacles too
+            lines = shapely.linestrings(np.stack([np.broadcast_to(pos0, C.shape), C], axis=1))
+            for poly in self.statics:
+                ok &= shapely.distance(lines, shapely.Polygon(poly)) >= need
         reach[js[~ok], iis[~ok]] = False
 
     def _block(self, reach, X, Y, pos0, R, t, need, people, dt=None):
         """Clear the cells of ``reach`` whose centre is nearer than ``need`` to one of the
-        ``people`` (indices) at ``t``; with ``dt`` (the conservative check's step), nearer
-        than ``margin + L * dt`` to a person who appears or vanishes within a step."""
+        ``people`` (indices) at ``t``. With ``dt`` (the conservative check's step) the people
+        who exist at any time within ``dt`` of ``t`` count, and one who does not exist
+        throughout that window (it appears or vanishes in a step next to ``t``, perhaps
+        living less than a step) needs ``margin + L * dt``, measured to where its track
+        puts it at ``t``: the bound then holds from this end alone."""
         ys, xs = np.nonzero(reach)
         if not len(ys):
             return
         lo_x, hi_x, lo_y, hi_y = xs.min(), xs.max(), ys.min(), ys.max()
         for i in people:
             tr, rad = self.tracks[i], self.radius[i]
-            if not tr.exists(t):
-                continue
-            q = tr.position(t)
             need_i = need
-            if dt is not None and (tr.appear > t - dt or tr.disappear <= t + dt):
-                need_i = self.scn.margin + self.tol + (self.vmax + self.vp) * dt
+            if dt is None:
+                if not tr.exists(t):
+                    continue
+            else:
+                if not (tr.appear < t + dt and tr.disappear > t - dt):
+                    continue
+                if tr.appear > t - dt or tr.disappear < t + dt:
+                    need_i = self.scn.margin + self.tol + (self.vmax + self.vp) * dt
+            q = tr.position(t)
             reach_r = rad + need_i
             if math.dist(q, pos0) > R + reach_r:
                 continue
@@ -270,14 +306,14 @@ def verdict(hs: Hindsight, traj: np.ndarray, t_v: float, after: float, back: flo
         return np.array([np.interp(T, traj[:, 0], traj[:, 1]),
                          np.interp(T, traj[:, 0], traj[:, 2])])
 
-    last = period * math.floor((t_v - 1e-9) / period)
+    last = max(0.0, period * math.floor((t_v - 1e-9) / period))
     instants = []
     T = last
-    while T >= -1e-9 and t_v - T <= back + 1e-9:
+    while True:
         instants.append(max(T, 0.0))
-        if T <= 0.0:
-            break
         T -= period
+        if T < -1e-9 or t_v - T > back + 1e-9:
+            break
     doomed = None
     for T in instants:
         if hs.escape_ends(at(T), T, T1, liberal=True) is None:
@@ -336,6 +372,8 @@ def main(argv=None) -> int:
     ap.add_argument("--back", type=float, default=3.0,
                     help="how far back (s) to look for the point of no return")
     ap.add_argument("--only", nargs="+", metavar="NAME", help="only these scenes")
+    ap.add_argument("--crowd", type=int, default=crowds.CROWD, metavar="N",
+                    help="planner.dynamic.crowd of the rows' scenes (crowds.py --crowd)")
     ap.add_argument("--json", help="write one row per violation here")
     a = ap.parse_args(argv)
     if a.report:
@@ -347,15 +385,18 @@ def main(argv=None) -> int:
     if not bad:
         print(f"no {a.strategy} run with an avoidable violation in {a.rows}")
         return 0
-    n_scenes = max(1, len({r["name"] for r in rows}) // max(1, len({r["family"] for r in rows})))
-    specs = {}  # the scenes' names carry their seed (the Zara ones have none: any seed)
-    for seed in sorted({r["seed"] for r in bad if r["seed"] is not None}) or [0]:
-        specs.update({s["name"]: s for s in crowds.scene_specs(n_scenes, seed)})
     out = []
     t_start = time.perf_counter()
     for r in bad:
-        scn = crowds.make_scene(specs[r["name"]])
+        spec = {k: r.get(k) for k in ("family", "crowd", "seed", "t0", "direction", "start",
+                                      "goal", "name")}
+        scn = crowds.make_scene({**spec, "threshold": a.crowd})
         run = gwac.simulate(scn, method="exact", strategy=a.strategy)
+        if len(run.audit.avoidable) != r["avoidable"]:
+            print(f"crowd_hindsight: {r['name']}: the re-run has {len(run.audit.avoidable)} "
+                  f"avoidable violations, the row {r['avoidable']}: use the source tree and "
+                  f"--crowd of the rows", file=sys.stderr)
+            return 1
         hs = Hindsight(scn, a.cell, a.dt_liberal, a.dt_strict)
         period = scn.planner.dynamic.sensing_period
         for v in run.audit.avoidable:

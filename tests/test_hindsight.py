@@ -4,12 +4,15 @@ only where there is no way out, its conservative one finds escapes only where th
 import sys
 from pathlib import Path
 
-import pytest
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
+from gwac.evaluation import audit
 from gwac.scenario import scenario_from_dict
 
 sys.path.insert(0, str(Path(__file__).parents[1] / "benchmarks"))
-crowd_hindsight = pytest.importorskip("crowd_hindsight")
+import crowd_hindsight  # noqa: E402
 
 
 def _scene(world, robot, bar_half_length, bar_y, speed):
@@ -52,3 +55,58 @@ def test_a_slower_robot_is_caught_where_a_fast_one_escapes():
     slow = scn.model_copy(update={"robot": robot})
     hs = crowd_hindsight.Hindsight(slow)
     assert hs.escape_ends([10.0, 10.0], 0.0, 1.5, liberal=True) is not None
+
+
+def _walls(lifetime):
+    """Four walls round a robot at (2, 2), 0.001 m outside its margin, closing in at 0.5 m/s,
+    that exist from 0.025 s for ``lifetime`` seconds."""
+    g, a = 0.301 + 0.5, 0.025
+
+    def wall(cx, cy, hx, hy, vx, vy):
+        return {"shape": [[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]], "start": [cx, cy],
+                "appear": a, "disappear": a + lifetime,
+                "legs": [{"velocity": [vx, vy], "duration": 5.0}]}
+
+    return scenario_from_dict({
+        "version": 1, "world": [0, 0, 4, 4], "margin": 0.3, "enlarge": "offset",
+        "robot": {"start": [2, 2], "goal": [3.5, 3.5], "speed": 1.0, "max_speed": 2.0,
+                  "sensor_range": 6.0},
+        "dynamic_obstacles": [wall(2 + g, 2, 0.5, 1.5, -0.5, 0), wall(2 - g, 2, 0.5, 1.5, 0.5, 0),
+                              wall(2, 2 + g, 1.5, 0.5, 0, -0.5), wall(2, 2 - g, 1.5, 0.5, 0, 0.5)],
+        "planner": {"method": "exact"},
+    })
+
+
+def test_people_living_between_two_checks_still_count_for_a_sure_escape():
+    # walls that exist for 0.01 s only, between two of the conservative check's instants
+    # (every 0.02 s): a robot standing still is caught (the audit says so), and the
+    # conservative check must not call it a sure escape
+    scn = _walls(0.01)
+    assert audit(scn, [[0.0, 2.0, 2.0], [0.1, 2.0, 2.0]]).avoidable
+    assert crowd_hindsight.Hindsight(scn).escape_ends([2, 2], 0.0, 0.1, liberal=False) is not None
+
+
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(0, 2**16), n=st.integers(1, 6))
+def test_a_sure_escape_is_never_a_sure_doom(seed, n):
+    # random walkers round the robot, some appearing or vanishing within the window: the two
+    # checks may both be unsure, but never contradict each other
+    rng = np.random.default_rng(seed)
+    dyn = []
+    for _ in range(n):
+        p = rng.uniform(-1.5, 1.5, 2)
+        v = rng.uniform(-1.5, 1.5, 2)
+        a = float(rng.choice([0.0, rng.uniform(0.0, 0.8)]))
+        dyn.append({"shape": [[-0.2, -0.2], [0.2, -0.2], [0.2, 0.2], [-0.2, 0.2]],
+                    "start": (np.array([5.0, 5.0]) + p).tolist(), "appear": a,
+                    "disappear": a + float(rng.uniform(0.05, 2.0)),
+                    "legs": [{"velocity": v.tolist(), "duration": 5.0}]})
+    scn = scenario_from_dict({
+        "version": 1, "world": [0, 0, 10, 10], "margin": 0.3, "enlarge": "offset",
+        "robot": {"start": [5, 5], "goal": [9, 9], "speed": 1.0, "max_speed": 2.0,
+                  "sensor_range": 6.0},
+        "dynamic_obstacles": dyn, "planner": {"method": "exact"},
+    })
+    hs = crowd_hindsight.Hindsight(scn, cell=0.02)
+    if hs.escape_ends([5.0, 5.0], 0.0, 1.0, liberal=False) is None:
+        assert hs.escape_ends([5.0, 5.0], 0.0, 1.0, liberal=True) is None

@@ -297,3 +297,16 @@ def test_the_steering_buffer_is_an_option():
         assert run.status is RunStatus.REACHED
         assert np.allclose(run.trajectory[-1, 1:], scn.robot.goal)
         assert run.audit.min_clearance > 0  # in margins at times (herding), never a body
+
+
+def test_the_steering_evade_looks_near_first():
+    from gwac.online.strategy import STEER_EVADE_NEAR
+    from gwac.online.vo import VOStrategy
+
+    ctx = gwac.online.DynamicContext.from_problem(_crowd_scene(crowd=3))
+    assert GwacStrategy(ctx)._steering().evade_near == STEER_EVADE_NEAR == 0.5
+    assert VOStrategy(ctx).evade_near is None  # the vo baseline is unchanged
+    for bad in ({"evade_near": 0.5}, {"evade": "clearance", "evade_near": 0.0},
+                {"evade": "clearance", "evade_near": float("nan")}):
+        with pytest.raises(OptionError, match="evade_near"):
+            VOStrategy(ctx, **bad)

@@ -609,7 +609,8 @@ def test_contact_keys_are_their_definition(obs, mode, slack, stand, seed):
                 j = int(np.ceil(got / step - 1e-9))
                 assert 0 <= got <= H
                 assert d[:max(j - 1, 0)].min(initial=np.inf) > -1e-9  # not in before
-                # at the boundary then (the depth moves by at most 2 + 1.5 * sqrt(2) m/s)
+                # at the boundary then: the depth moves by at most 2 sqrt(2) + 1.5 sqrt(2)
+                # m/s, and a sample lies within half a step of the entry
                 assert np.abs(d[max(j - 1, 0):j + 2]).min() <= 4.2 * step
 
 
@@ -630,7 +631,11 @@ def test_the_near_first_evade_takes_the_clearest_move_soon_then_later(obs, near)
     assume(not vo.last["free"].any())
     assert d.kind == "evade"
     V, ok, i = vo.last["velocities"], vo.last["static_ok"], vo.last["chosen"]
-    soon = np.round(np.minimum(vo.gaps(0.0, pos, V, known, horizon=near), 0.1), 3)
-    deep = np.round(np.minimum(vo.gaps(0.0, pos, V, known), 0.1), 3)
-    assert soon[i] == soon[ok].max()
-    assert deep[i] == deep[ok & (soon == soon[i])].max()
+    # the gaps by their definition (obstacle by obstacle, instant by instant), to the
+    # millimetre as decide ranks them (so within a millimetre of the best)
+    soon = np.minimum(_gaps_brute(vo, ctx, 0.0, pos, V, known, None, near), 0.1)
+    deep = np.minimum(_gaps_brute(vo, ctx, 0.0, pos, V, known, None, vo.evade_horizon), 0.1)
+    assert soon[i] >= soon[ok].max() - 1e-3
+    # those at least as clear soon were equals (else one would have come first): among them
+    # it is the least deep over the horizon
+    assert deep[i] >= deep[ok & (soon >= soon[i] - 1e-9)].max() - 1e-3 - 1e-9

@@ -541,10 +541,12 @@ def shortest_from_first(n, ii, jj, w):
     """Dijkstra from node 0 on the undirected graph of ``n`` nodes and edges
     ``(ii[e], jj[e])`` of weights ``w[e] > 0`` (each edge given once).
 
-    What :func:`scipy.sparse.csgraph.dijkstra` (``directed=False, indices=0,
+    The distances :func:`scipy.sparse.csgraph.dijkstra` (``directed=False, indices=0,
     return_predecessors=True``) gives, without its set-up cost on the small, dense graphs of
-    a local detour: the nearest unsettled node is settled next (the lowest-numbered on a tie)
-    and a predecessor changes only on a strictly shorter distance.
+    a local detour: the nearest unsettled node is settled next (the lowest-numbered on a
+    tie) and a predecessor changes only on a strictly shorter distance. Where two paths are
+    equally short the predecessor may differ from scipy's (scipy's heap breaks ties in
+    another order); each is on a shortest path.
 
     Parameters
     ----------

@@ -133,7 +133,8 @@ class VOStrategy:
     evade_horizon : float, optional
         Seconds over which ``evade="clearance"`` compares the candidates (default 1.5).
     evade_near : float, optional
-        When given, seconds (> 0) of a first, shorter look of ``evade="clearance"``: the
+        With ``evade="clearance"`` only: when given, seconds (> 0; shorter than
+        ``evade_horizon`` to make a difference) of a first, shorter look: the
         candidates are ranked by how far they keep out of the enlarged shapes over the next
         ``evade_near`` seconds first (up to ``buffer``), and only among equals by the gap over
         ``evade_horizon`` (default: none, the ``evade_horizon`` only). A contact soon is
@@ -185,13 +186,15 @@ class VOStrategy:
         if (headings < 1 or speeds < 1 or evade not in ("latest", "clearance")
                 or (foresight is not None and not foresight > horizon)
                 or not buffer >= 0.0 or not buffer_horizon > 0.0 or not buffer_cost >= 0.0
-                or (evade_near is not None and not evade_near > 0.0)):
+                or (evade_near is not None
+                    and not (evade_near > 0.0 and evade == "clearance"))):
             from ..errors import OptionError
 
             raise OptionError(f"vo needs at least one heading and one speed, evade "
                               f"'latest' or 'clearance', a foresight longer than the "
                               f"horizon, a buffer and buffer_cost >= 0 and a buffer_horizon "
-                              f"and evade_near > 0, got headings={headings}, "
+                              f"> 0, and evade_near > 0 with evade='clearance' only, got "
+                              f"headings={headings}, "
                               f"speeds={speeds}, evade={evade!r}, foresight={foresight!r}, "
                               f"buffer={buffer!r}, buffer_horizon={buffer_horizon!r}, "
                               f"buffer_cost={buffer_cost!r}, evade_near={evade_near!r}")
