@@ -376,11 +376,16 @@ def main(argv=None) -> int:
                     help="planner.dynamic.crowd of the rows' scenes (crowds.py --crowd)")
     ap.add_argument("--json", help="write one row per violation here")
     a = ap.parse_args(argv)
-    if a.report:
-        saved = json.loads(Path(a.rows).read_text())
-        summary(saved["rows"], saved["settings"])
-        return 0
-    rows = [r for r in json.loads(Path(a.rows).read_text()) if r["strategy"] == a.strategy]
+    try:
+        data = json.loads(Path(a.rows).read_text())
+        if a.report:
+            summary(data["rows"], data["settings"])
+            return 0
+        rows = [r for r in data if r["strategy"] == a.strategy]
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        what = "a --json file of this script" if a.report else "rows of crowds.py --json"
+        print(f"crowd_hindsight: {a.rows}: not {what} ({exc})", file=sys.stderr)
+        return 2
     bad = [r for r in rows if r["avoidable"] and (not a.only or r["name"] in a.only)]
     if not bad:
         print(f"no {a.strategy} run with an avoidable violation in {a.rows}")
