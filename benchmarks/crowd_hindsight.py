@@ -137,9 +137,11 @@ class Hindsight:
         out[j0:j1, i0:i1] = ndimage.distance_transform_edt(~reach[j0:j1, i0:i1]) <= lim
         return out
 
-    def escape_ends(self, pos0, T0: float, T1: float, liberal: bool) -> float | None:
+    def escape_ends(self, pos0, T0: float, T1: float, liberal: bool,
+                    keep: list | None = None) -> float | None:
         """The first instant at which the grid robot starting at ``pos0`` at ``T0`` has no
-        free cell left before ``T1``; None when it keeps one until ``T1``.
+        free cell left before ``T1``; None when it keeps one until ``T1``. ``keep``, a list,
+        receives ``(X, Y, times, reach sets)`` for :meth:`escape_path`.
 
         ``liberal``: every approximation adds room (a returned time is certain: no robot
         escapes). Otherwise every approximation takes room away (None is then certain: that
@@ -186,6 +188,8 @@ class Hindsight:
                 self.tracks[i].exists(T0) and _dist_to_convex(
                     pos0[None, :], self.tracks[i].polygon(T0))[0] < self.scn.margin)]
             pending = [i for i in range(len(self.tracks)) if T0 < self.tracks[i].appear <= T1]
+        if keep is not None:
+            keep[:] = [X, Y, [T0], [reach.copy()], step_r / self.cell]
         for k in range(1, steps + 1):
             t = T1 if k == steps else T0 + k * dt
             reach = self._grow(reach, step_r / self.cell, liberal) & world
@@ -198,9 +202,33 @@ class Hindsight:
             if k == 1 and not liberal:
                 self._first_step(reach, X, Y, pos0, T0, t)
             self._block(reach, X, Y, pos0, R, t, need, people, None if liberal else dt)
+            if keep is not None:
+                keep[2].append(t)
+                keep[3].append(reach.copy())
             if not reach.any():
                 return t
         return None
+
+    def escape_path(self, pos0, T0: float, T1: float) -> np.ndarray | None:
+        """The conservative grid robot's way out, as trajectory rows ``[t, x, y]`` (None when
+        it has none): backwards from a cell it can hold at ``T1``, each step to a cell of the
+        step before within reach. For tests: the audit of this trajectory must find no
+        violation."""
+        keep: list = []
+        if self.escape_ends(pos0, T0, T1, liberal=False, keep=keep) is not None:
+            return None
+        X, Y, times, sets, r = keep
+        js, iis = np.nonzero(sets[-1])
+        cur = (int(js[0]), int(iis[0]))
+        rows = [[times[-1], X[cur], Y[cur]]]
+        for k in range(len(sets) - 2, -1, -1):
+            pj, pi = np.nonzero(sets[k])
+            d = np.hypot(pj - cur[0], pi - cur[1])
+            best = int(np.argmin(np.where(d <= r - 1e-9, d, np.inf)))
+            cur = (int(pj[best]), int(pi[best]))
+            rows.append([times[k], X[cur], Y[cur]])
+        rows[-1][1:] = [float(pos0[0]), float(pos0[1])]  # the start, exactly
+        return np.array(rows[::-1], dtype=float)
 
     def _may_hold(self, reach, X, Y, tr, rad) -> bool:
         """Whether a person appearing (``tr.appear``) may have a cell of ``reach`` (a superset

@@ -46,6 +46,9 @@ def test_a_short_bar_in_the_open_lets_the_robot_step_aside():
     hs = crowd_hindsight.Hindsight(scn)
     assert hs.escape_ends([10.0, 10.0], 0.0, 1.5, liberal=False) is None  # a sure escape
     assert hs.escape_ends([10.0, 10.0], 0.0, 1.5, liberal=True) is None
+    path = hs.escape_path([10.0, 10.0], 0.0, 1.0)
+    assert path[0].tolist() == [0.0, 10.0, 10.0] and path[-1, 0] == 1.0
+    assert audit(scn, path).ok  # the way out keeps the margin, by the exact audit
 
 
 def test_a_slower_robot_is_caught_where_a_fast_one_escapes():
@@ -88,9 +91,10 @@ def test_people_living_between_two_checks_still_count_for_a_sure_escape():
 
 @settings(max_examples=15, deadline=None)
 @given(seed=st.integers(0, 2**16), n=st.integers(1, 6))
-def test_a_sure_escape_is_never_a_sure_doom(seed, n):
+def test_a_sure_escape_is_never_a_sure_doom_and_passes_the_audit(seed, n):
     # random walkers round the robot, some appearing or vanishing within the window: the two
-    # checks may both be unsure, but never contradict each other
+    # checks may both be unsure, but never contradict each other, and the conservative
+    # check's way out, rebuilt from its grid, keeps every margin by the exact audit
     rng = np.random.default_rng(seed)
     dyn = []
     for _ in range(n):
@@ -107,6 +111,41 @@ def test_a_sure_escape_is_never_a_sure_doom(seed, n):
                   "sensor_range": 6.0},
         "dynamic_obstacles": dyn, "planner": {"method": "exact"},
     })
-    hs = crowd_hindsight.Hindsight(scn, cell=0.02)
-    if hs.escape_ends([5.0, 5.0], 0.0, 1.0, liberal=False) is None:
-        assert hs.escape_ends([5.0, 5.0], 0.0, 1.0, liberal=True) is None
+    hs = crowd_hindsight.Hindsight(scn, cell=0.01)
+    path = hs.escape_path([5.0, 5.0], 0.0, 0.6)
+    if path is not None:
+        assert hs.escape_ends([5.0, 5.0], 0.0, 0.6, liberal=True) is None
+        # the way out itself, audited exactly: no violation, within the top speed
+        assert audit(scn, path).ok
+        speed = np.hypot(*np.diff(path[:, 1:], axis=0).T) / np.diff(path[:, 0])
+        assert speed.max() <= 2.0 + 1e-9
+
+
+def test_a_gap_narrower_than_two_margins_is_no_way_out():
+    # a wall across the world comes down on the robot at 1.5 m/s; below it a fence of people
+    # standing still leaves a gap of 0.56 m, which their 0.3 m margins close: no way out
+    # (a check that let the robot through the gap would fail the audit of its path)
+    def block(x0, x1, y0, y1, v=0.0):
+        return {"shape": [[x0, y0], [x1, y0], [x1, y1], [x0, y1]], "start": [0.0, 0.0],
+                "legs": [{"velocity": [0.0, v], "duration": 5.0}]}
+
+    scn = scenario_from_dict({
+        "version": 1, "world": [0, 0, 10, 10], "margin": 0.3, "enlarge": "offset",
+        "robot": {"start": [5.0, 4.95], "goal": [9, 9], "speed": 1.0, "max_speed": 2.0,
+                  "sensor_range": 6.0},
+        "dynamic_obstacles": [block(0.0, 10.0, 5.301, 5.5, -1.5), block(0.5, 4.72, 4.1, 4.5),
+                              block(5.28, 9.5, 4.1, 4.5)],
+        "planner": {"method": "exact"},
+    })
+    hs = crowd_hindsight.Hindsight(scn)
+    assert hs.escape_path([5.0, 4.95], 0.0, 0.5) is None
+    assert hs.escape_ends([5.0, 4.95], 0.0, 0.5, liberal=True) is not None  # certainly caught
+    # with the fence's gap 0.1 m wider the robot slips through, and its path passes the audit
+    wide = scn.model_copy(update={"dynamic_obstacles": scenario_from_dict({
+        "version": 1, "world": [0, 0, 10, 10], "margin": 0.3,
+        "robot": {"start": [5.0, 4.95], "goal": [9, 9], "speed": 1.0, "max_speed": 2.0,
+                  "sensor_range": 6.0},
+        "dynamic_obstacles": [block(0.0, 10.0, 5.301, 5.5, -1.5), block(0.5, 4.62, 4.1, 4.5),
+                              block(5.38, 9.5, 4.1, 4.5)]}).dynamic_obstacles})
+    path = crowd_hindsight.Hindsight(wide).escape_path([5.0, 4.95], 0.0, 0.5)
+    assert path is not None and audit(wide, path).ok
