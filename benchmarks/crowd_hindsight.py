@@ -400,7 +400,7 @@ def main(argv=None) -> int:
     ap.add_argument("--back", type=float, default=3.0,
                     help="how far back (s) to look for the point of no return")
     ap.add_argument("--only", nargs="+", metavar="NAME", help="only these scenes")
-    ap.add_argument("--crowd", type=int, default=crowds.CROWD, metavar="N",
+    ap.add_argument("--crowd", type=crowds.crowd_value, default=crowds.CROWD, metavar="N",
                     help="planner.dynamic.crowd of the rows' scenes (crowds.py --crowd)")
     ap.add_argument("--json", help="write one row per violation here")
     a = ap.parse_args(argv)

@@ -43,6 +43,7 @@ import sys
 import time
 
 import numpy as np
+from crowds import crowd_value  # the scenario format's rule: an integer >= 1 or never
 
 WORLD = (0.0, 0.0, 15.0, 15.0)
 LEG = 0.4
@@ -211,7 +212,7 @@ def main(argv=None) -> int:
     ap.add_argument("--disappear", action="store_true",
                     help="pedestrians disappear after a lifetime (needs the format's field)")
     ap.add_argument("--profile", action="store_true", help="cProfile breakdown")
-    ap.add_argument("--crowd", type=int, default=None, metavar="N",
+    ap.add_argument("--crowd", type=crowd_value, default=None, metavar="N",
                     help="planner.dynamic.crowd of the scenes (default unset: W/A C only; "
                          "gwac import-crowd writes 2)")
     ap.add_argument("--src", nargs="+", help="source trees to compare (each in a subprocess)")

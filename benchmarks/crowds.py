@@ -616,7 +616,7 @@ def source_digest() -> str:
     return h.hexdigest()[:12]
 
 
-def _crowd_value(text: str):
+def crowd_value(text: str):
     """``--crowd``: an integer >= 1 or ``never`` (the scenario format's rule)."""
     from gwac.scenario.models import crowd_threshold
 
@@ -639,7 +639,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", metavar="OUT", help="write every per-run row to OUT")
     ap.add_argument("--save-worst", metavar="DIR",
                     help="write the scenes of the worst gwac runs to DIR (JSON)")
-    ap.add_argument("--crowd", metavar="N", default=CROWD, type=_crowd_value,
+    ap.add_argument("--crowd", metavar="N", default=CROWD, type=crowd_value,
                     help=f"planner.dynamic.crowd of every scene: an integer >= 1 or never "
                          f"(default {CROWD})")
     ap.add_argument("--report", metavar="ROWS",

@@ -505,17 +505,15 @@ def test_with_a_buffer_gaps_below_it_are_found_at_the_edge_of_reach(dist, buffer
 
 
 def _gaps_brute(vo, ctx, t, pos, V, known, stand, H):
-    """The definition of VOStrategy.gaps, obstacle by obstacle and instant by instant."""
+    """The definition of VOStrategy.gaps, obstacle by obstacle and instant by instant (the
+    smallest of :func:`_depths` at the sensing instants, without a slack)."""
     T = ctx.period
     taus = np.minimum(np.arange(1, max(1, int(math.ceil(H / T - 1e-9))) + 1) * T, H)
     out = np.full(len(V), np.inf)
     for ob in known:
-        n, c = ctx.hull_hp(ob, 0.0)
-        q = ob.q + ob.v * (t - ob.t)
         for i, v in enumerate(V):
-            moved = np.minimum(taus, stand[i]) if stand is not None else taus
-            rel = (pos - q)[None, :] + v[None, :] * moved[:, None] - ob.v[None, :] * taus[:, None]
-            out[i] = min(out[i], float(np.min(np.max(rel @ n.T - c[None, :], axis=1))))
+            st_i = math.inf if stand is None else stand[i]
+            out[i] = min(out[i], float(_depths(ctx, ob, t, pos, v, st_i, taus, 0.0).min()))
     return out
 
 
