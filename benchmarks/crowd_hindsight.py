@@ -64,6 +64,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import crowds  # noqa: E402  (the benchmark's scenes)
 
 import gwac  # noqa: E402
+from gwac.geometry.convex import distance_to_convex as _dist_to_convex  # noqa: E402
 from gwac.geometry.polygons import tolerance  # noqa: E402
 from gwac.scenario.motion import track_of  # noqa: E402
 
@@ -73,21 +74,6 @@ def _convex(poly: np.ndarray) -> bool:
     d = np.roll(poly, -1, axis=0) - poly
     cross = d[:, 0] * np.roll(d, -1, axis=0)[:, 1] - d[:, 1] * np.roll(d, -1, axis=0)[:, 0]
     return bool((cross >= -1e-12).all() or (cross <= 1e-12).all())
-
-
-def _dist_to_convex(P: np.ndarray, poly: np.ndarray) -> np.ndarray:
-    """Distance from each point of ``P`` (m, 2) to the convex polygon ``poly`` (0 inside)."""
-    A = poly
-    B = np.roll(poly, -1, axis=0)
-    d = B - A                                                  # (e, 2)
-    rel = P[:, None, :] - A[None, :, :]                        # (m, e, 2)
-    L2 = np.einsum("ek,ek->e", d, d)
-    s = np.clip(np.einsum("mek,ek->me", rel, d) / np.where(L2 > 0, L2, 1.0), 0.0, 1.0)
-    near = rel - s[..., None] * d[None, :, :]
-    dist = np.sqrt(np.einsum("mek,mek->me", near, near)).min(axis=1)
-    cross = d[None, :, 0] * rel[..., 1] - d[None, :, 1] * rel[..., 0]
-    inside = (cross >= 0).all(axis=1) | (cross <= 0).all(axis=1)
-    return np.where(inside, 0.0, dist)
 
 
 class Hindsight:

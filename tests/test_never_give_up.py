@@ -106,15 +106,17 @@ def test_a_second_obstacle_nearing_the_waiting_place_is_left_in_time():
     assert evades  # it left the waiting place before obstacle 1 got there
 
 
-@pytest.mark.xfail(strict=True, reason="known weakness (docs/online.md): among four obstacles "
-                   "walking side by side the robot alternates between evading and W/A C "
-                   "detours back through them, and two of them squeeze it")
 def test_four_obstacles_side_by_side_do_not_squeeze_the_robot():
-    # env1-like seed 1692 (frozen): the one avoidable contact of 10 000 runs in 0.6.0
+    # env1-like seed 1692 (frozen): the one avoidable contact of 10 000 runs in 0.6.0-0.8.0.
+    # In a pocket between an enlarged static obstacle and four obstacles walking past, no
+    # straight move of the fallback's fan kept the margin (it dithered, and two of them
+    # squeezed it, 0.057 m deep); the space-time search finds the way out (0.9.0).
     scn = gwac.load_scenario(DATA / "online" / "env1-seed1692.yaml")
     run = gwac.simulate(scn, method="exact")
     assert run.status is RunStatus.REACHED and _ends_at_goal(run, scn)
     assert run.audit.ok, run.audit.violations
+    assert run.audit.min_clearance >= scn.margin - 1e-6 * 100
+    assert EventKind.EVADE in _kinds(run)
 
 
 def _crowd(seed: int, n: int) -> gwac.Scenario:

@@ -165,7 +165,9 @@ def test_gwac_steers_in_real_crowds_and_the_audit_finds_no_avoidable_violation(n
     assert all(e["sensed"] < 10 for e in ev if not e["steering"])
     assert run.status is RunStatus.REACHED
     assert np.allclose(run.trajectory[-1, 1:], scn.robot.goal)
-    assert run.audit.ok, run.audit.violations
+    # (since 0.9.0 crowd-contact's robot, taking a way out at t = 0.43 s, is elsewhere at
+    # 17.6 s, where two people appear with it inside their margins: unavoidable contacts)
+    assert not run.audit.avoidable, run.audit.avoidable
 
 
 def test_with_foresight_gwac_does_not_run_ahead_of_a_row_of_people_to_the_wall():

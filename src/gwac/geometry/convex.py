@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["convex_hull", "halfplanes", "offset_vertices", "contact_interval"]
+__all__ = ["convex_hull", "halfplanes", "offset_vertices", "contact_interval",
+           "distance_to_convex"]
 
 
 #: default tolerance of :func:`contact_interval` (metres / seconds): touching is not entering
@@ -153,3 +154,40 @@ def contact_interval(p0, p1, t0: float, t1: float, q0, v, hull, tol: float = CON
         if lo >= hi:
             return None
     return (t0 + lo * (t1 - t0), t0 + hi * (t1 - t0))
+
+
+def distance_to_convex(P, poly) -> np.ndarray:
+    """Distance from each point to a convex polygon (0 inside and on it).
+
+    Parameters
+    ----------
+    P : array_like, shape (m, 2)
+        The points.
+    poly : array_like, shape (k, 2)
+        The polygon's vertices, in order (either orientation), convex; with one or two
+        vertices, a point or a segment.
+
+    Returns
+    -------
+    numpy.ndarray, shape (m,)
+
+    Examples
+    --------
+    >>> square = [[0, 0], [1, 0], [1, 1], [0, 1]]
+    >>> distance_to_convex([[0.5, 0.5], [2.0, 0.5], [4.0, 5.0]], square).tolist()
+    [0.0, 1.0, 5.0]
+    >>> distance_to_convex([[5.0, 0.0], [0.0, 2.0]], [[-1, 0], [1, 0]]).tolist()  # a segment
+    [4.0, 2.0]
+    """
+    P = np.asarray(P, dtype=float).reshape(-1, 2)
+    A = np.asarray(poly, dtype=float)
+    B = np.roll(A, -1, axis=0)
+    d = B - A                                                  # (e, 2)
+    rel = P[:, None, :] - A[None, :, :]                        # (m, e, 2)
+    L2 = np.einsum("ek,ek->e", d, d)
+    s = np.clip(np.einsum("mek,ek->me", rel, d) / np.where(L2 > 0, L2, 1.0), 0.0, 1.0)
+    near = rel - s[..., None] * d[None, :, :]
+    dist = np.sqrt(np.einsum("mek,mek->me", near, near)).min(axis=1)
+    cross = d[None, :, 0] * rel[..., 1] - d[None, :, 1] * rel[..., 0]
+    inside = ((cross >= 0).all(axis=1) | (cross <= 0).all(axis=1)) & (len(A) >= 3)
+    return np.where(inside, 0.0, dist)

@@ -607,3 +607,22 @@ def shortest_from_first(n, ii, jj, w):
                     dist[v] = nd
                     pred[v] = u
     return dist, pred
+
+
+@njit(cache=True)
+def clear_stencils(reach, j0, j1, i0, i1, stencils, which, cj, ci):  # pragma: no cover
+    """Clear, within the window ``[j0, j1) x [i0, i1)`` of ``reach``, the True cells of each
+    obstacle's stencil ``stencils[which[p]]`` (odd size, centred) placed at cell
+    ``(cj[p], ci[p])`` (the escape search's blocking step, :mod:`gwac.online.escape`)."""
+    m = stencils.shape[1] // 2
+    for p in range(which.shape[0]):
+        st = stencils[which[p]]
+        a0 = max(j0, cj[p] - m)
+        a1 = min(j1, cj[p] + m + 1)
+        b0 = max(i0, ci[p] - m)
+        b1 = min(i1, ci[p] + m + 1)
+        for a in range(a0, a1):
+            ra = a - cj[p] + m
+            for b in range(b0, b1):
+                if reach[a, b] and st[ra, b - ci[p] + m]:
+                    reach[a, b] = False

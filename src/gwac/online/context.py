@@ -44,6 +44,7 @@ class DynamicContext:
     problem: Any = field(default=None, repr=False)
     _speeds: np.ndarray | None = None
     _obs_cache: Any = None
+    _escape_way: Any = None  # the last way out found (gwac.online.escape)
 
     @classmethod
     def from_problem(cls, scenario: Scenario | Problem) -> DynamicContext:

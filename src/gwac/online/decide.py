@@ -28,8 +28,10 @@ From there (paper Section III.B, steps 1-5):
    against static obstacles (:func:`gwac.geometry.segments_free`) and against the predicted
    motion of all sensed obstacles; a detour may be combined with an acceleration or a wait.
    When no detour can be driven now, the robot stands one sensing period at a time while its
-   place stays safe for the next ``max(3 s, 10 periods)``, and gets clear at once (the move
-   that keeps the greatest clearance) when a threat will reach the place sooner;
+   place stays safe for the next ``max(3 s, 10 periods)``, and gets clear at once when a
+   threat will reach the place sooner: along a way out searched in space and time that
+   keeps the margin for 2 s (:mod:`gwac.online.escape`), else by the straight move that
+   keeps the greatest clearance;
 5. no conflict: cruise.
 
 The enlarged shape of a moving obstacle is the scenario's enlargement (``margin``, ``bbox`` or
@@ -47,6 +49,7 @@ import numpy as np
 from ._kernels import ST_TOL, _first_speed
 from .context import DynamicContext
 from .decision import Decision, _cruise_tail, _pt
+from .escape import _escape
 from .forbidden import ForbiddenMap, _in_slack_ring, forbidden_map
 from .kinds import DecisionKind, EventKind
 from .maneuver import _evade, _keep_clear, _maneuver, _replan_around
@@ -228,7 +231,9 @@ def decide(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
         # No safe action, or standing is safe for one period only (a threat reaches this
         # place within the look-ahead): keep the greatest clearance and decide again soon,
         # while moves with clearance still exist, not when the threat is here.
-        return _with_conflict(_keep_clear(ctx, t0, route, known, j), conflict, meets)
+        # a way out searched in space and time, else the fan of straight moves
+        d = _escape(ctx, t0, route, known, j) or _keep_clear(ctx, t0, route, known, j)
+        return _with_conflict(d, conflict, meets)
     if k1 < 0:
         ev = {"kind": EventKind.WAIT, "obstacle": j, "duration": float(ctx.period), "at": _pt(pos)}
         return Decision(DecisionKind.WAIT, route, hold, obstacle=j, speed=vc, until=t0 + ctx.period,

@@ -1,0 +1,410 @@
+"""A way out in space and time, sought when no W/A C action is safe (before the fixed fan of
+:func:`gwac.online.maneuver._keep_clear`).
+
+The fan tries straight moves only: a hop (1 s of motion, then standing) or a flight, each
+static-free for as long as it moves. Some ways out are not straight: in a pocket between a
+wall and a row of obstacles walking past, the robot gets out by running to the wall and
+sliding along it while they pass (env1 seed 1692 of the 10 000-run experiment). This module
+searches such ways on a grid in space and time, against the same constant-velocity
+prediction, and is *conservative*: a way it returns keeps the margin from every sensed
+obstacle's predicted shape (its convex hull) and stays clear of the enlarged static obstacles
+and in the world for the whole search (:data:`ESCAPE_HORIZON`, rounded up to whole sensing
+periods).
+
+* Time runs in steps of one sensing period ``dt`` (at most :data:`MAX_STEPS`). The grid's
+  cell is half a step (``max_speed * dt / 2``); in each step the robot moves straight from a
+  cell centre to one of its 8 neighbours or to the centre two cells away along an axis (at
+  most ``max_speed``; the first step, from where it really is, to any centre within a step).
+* A cell centre counts as free at a step when its distance to every predicted hull is at
+  least ``margin + tol + (max_speed + v) * dt / 2`` (``v`` the fastest sensed speed): the
+  distance between the robot and an obstacle changes by at most ``max_speed + v`` per second,
+  so a straight step between two such centres keeps ``margin + tol`` throughout. The cells
+  are cleared with a stencil per shape (the cells within that distance of the hull, grown by
+  half a cell's diagonal for where the reference point lies in its cell; the distance
+  rounded up to an eighth of a cell, so that stencils can be shared). This check ends every
+  step, the first one too, so that both ends of every step are checked. The first step is
+  checked exactly (the relative motion against each hull, shapely distances), to within half
+  the audit's tolerance: W/A C's plans may leave the robot on a margin's very edge.
+* Static obstacles: a centre counts as free when it is at least half a step plus ``tol``
+  from every enlarged static polygon (then a straight step between two free centres stays
+  out of them), and in the world.
+
+Of the cells still reachable at the horizon the search heads for one deepest inside them
+(the farthest from being caught), the nearest of those to the route's next vertex, and traces
+the way back to the robot; the robot drives its first sensing period and decides again.
+:func:`_escape` searches twice: first keeping one sensing period of closing speed of spare
+clearance beyond the margin (:data:`ESCAPE_SPARE`: predictions are a period old when they
+change), then the bare margin. When both fail it keeps to the rest of the last way found,
+if the robot is on it and it still keeps the margin from the current predictions (a search
+from a place on that way can fail where the way does not: its horizon reaches further).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy import ndimage
+
+from ..geometry.convex import convex_hull, distance_to_convex
+from ..geometry.predicates import segments_free
+from ._kernels import clear_stencils
+from .context import DynamicContext
+from .decision import Decision, _pt
+from .kinds import DecisionKind, EventKind
+from .route import Route, Sensed
+
+__all__ = ["ESCAPE_HORIZON", "ESCAPE_MAX_NEAR", "ESCAPE_SPARE", "escape_path"]
+
+#: seconds a way out found by :func:`escape_path` keeps the margin for
+ESCAPE_HORIZON = 2.0
+#: most steps of a search (its grid is then at most ``4 * MAX_STEPS + 5`` cells across; with
+#: a sensing period shorter than ``ESCAPE_HORIZON / MAX_STEPS`` the horizon is shorter)
+MAX_STEPS = 80
+#: sensing periods of closing speed (``period * (max_speed + the fastest sensed speed)``) of
+#: clearance beyond the margin that the first search keeps; without such a way, the second
+#: keeps the bare margin
+ESCAPE_SPARE = 1.0
+#: most obstacles within the search's reach for :func:`_escape` to search (the paper's scenes
+#: have at most 8 moving obstacles); in a denser crowd the last resort is the fan alone: the
+#: search's cost grows with the obstacles near it, and crowds are for the steering
+#: (``planner.dynamic.crowd``)
+ESCAPE_MAX_NEAR = 12
+
+_HULLS: dict = {}
+_STENCILS: dict = {}
+
+
+def _statics(ctx: DynamicContext) -> list[np.ndarray]:
+    packed = ctx.static_packed
+    return [packed.V[packed.off[i]:packed.off[i + 1]] for i in range(packed.count)]
+
+
+def escape_path(ctx: DynamicContext, t0: float, pos, known: list[Sensed],
+                horizon: float = ESCAPE_HORIZON, target=None,
+                extra: float = 0.0) -> np.ndarray | None:
+    """A way that keeps the margin of every predicted obstacle for ``horizon`` seconds.
+
+    Parameters
+    ----------
+    ctx : DynamicContext
+        The run's context (world, enlarged static obstacles, margin, ``max_speed``,
+        sensing period).
+    t0 : float
+        Current time, s.
+    pos : array_like, shape (2,)
+        The robot's position.
+    known : list of Sensed
+        The sensed obstacles (constant-velocity predictions from ``t0``).
+    horizon : float, optional
+        Seconds (default :data:`ESCAPE_HORIZON`; rounded up to whole sensing periods).
+    target : array_like, shape (2,), optional
+        Of the cells deepest inside those still reachable at the horizon (the farthest from
+        being caught), the way to the one nearest this point (default ``pos``) is returned.
+    extra : float, optional
+        Metres of clearance to keep beyond the margin (default 0; the margin's role above is
+        then played by ``margin + extra``).
+
+    Returns
+    -------
+    numpy.ndarray, shape (k + 1, 3), or None
+        Rows ``[t, x, y]`` every sensing period from ``(t0, pos)`` to ``t0 + horizon``
+        rounded up to whole periods (at most :data:`MAX_STEPS` of them; straight moves
+        between the rows, each at most ``max_speed`` fast), or None when the
+        search finds no way (or the robot is already within ``margin + extra - tol / 2`` of an
+        obstacle, from where it certifies none).
+
+    Examples
+    --------
+    In the fig5 scene, a robot 3 m from a 1 m square that comes at it at 1 m/s gets out of
+    its way:
+
+    >>> from gwac.scenario import load_scenario
+    >>> from gwac.online.route import Sensed
+    >>> ctx = DynamicContext.from_problem(load_scenario("fig5"))
+    >>> square = np.array([[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]])
+    >>> ob = Sensed(index=0, t=0.0, q=np.array([8.0, 5.0]), v=np.array([-1.0, 0.0]),
+    ...             shape=square)
+    >>> way = escape_path(ctx, 0.0, [5.0, 5.0], [ob])
+    >>> way[0].tolist(), bool(np.isclose(way[-1, 0], 2.0))
+    ([0.0, 5.0, 5.0], True)
+    """
+    pos = np.asarray(pos, dtype=float)
+    dt = ctx.period
+    steps = max(2, int(math.ceil(horizon / dt - 1e-9)))
+    vmax = ctx.max_speed
+    step = vmax * dt
+    if not step > 0.0:
+        return None
+    vp = max((b.speed for b in known), default=0.0)
+    margin, tol = ctx.margin, ctx.tol
+    need = margin + extra + tol + 0.5 * (vmax + vp) * dt
+    steps = min(steps, MAX_STEPS)  # (a shorter horizon for very short periods)
+    reach_m = steps * step
+    cell = 0.5 * step  # moves: to the 8 neighbours and 2 cells along the axes
+    n = int(math.ceil(reach_m / cell)) + 1
+    ax = np.arange(-n, n + 1) * cell
+    X, Y = np.meshgrid(pos[0] + ax, pos[1] + ax)      # [iy, ix]
+    x0, y0, x1, y1 = ctx.world
+    free = (X >= x0 + tol) & (X <= x1 - tol) & (Y >= y0 + tol) & (Y <= y1 - tol)
+    pad = 0.5 * step + tol
+    for poly in _statics(ctx):
+        lo, hi = poly.min(axis=0) - pad, poly.max(axis=0) + pad
+        if hi[0] < X[0, 0] or lo[0] > X[0, -1] or hi[1] < Y[0, 0] or lo[1] > Y[-1, 0]:
+            continue
+        win = free & (X >= lo[0]) & (X <= hi[0]) & (Y >= lo[1]) & (Y <= hi[1])
+        if win.any():
+            import shapely
+
+            sel = np.flatnonzero(win)
+            shp = shapely.Polygon(poly)
+            d = shapely.distance(shapely.points(X.ravel()[sel], Y.ravel()[sel]), shp)
+            free.ravel()[sel[d < pad]] = False
+    if known:
+        rad = np.array([float(np.max(np.hypot(*np.asarray(b.shape, float).T))) for b in known])
+        q0 = np.array([b.position(t0) for b in known]).reshape(-1, 2)
+        near = np.flatnonzero(np.hypot(*(q0 - pos).T) <= rad + need + (vmax + vp) * steps * dt
+                              + cell)
+    else:
+        near = np.zeros(0, dtype=int)
+    obs = [known[k] for k in near]
+    hulls = [_hull(b.shape) for b in obs]
+    keep = margin + extra - 0.5 * tol  # what the first step keeps (see the module)
+    for b, h in zip(obs, hulls, strict=True):
+        q = b.position(t0)
+        if math.dist(q, pos) < np.max(np.hypot(*h.T)) + keep + tol and \
+                distance_to_convex(pos[None, :], h + q)[0] < keep:
+            return None  # within a margin already: no certain way out from here
+    # the stencils' need rounded up to 1/8 cell (more room kept, never less), so that they
+    # can be cached: people share a few shapes
+    need_q = math.ceil(need / (0.125 * cell)) * 0.125 * cell
+    stack, which = _stencil_stack([_stencil(b.shape, need_q, cell) for b in obs])
+    Q0 = np.array([b.position(t0) for b in obs]).reshape(-1, 2)
+    Vo = np.array([b.v for b in obs], dtype=float).reshape(-1, 2)
+    r_cells = 2.0  # step / cell
+    w = int(math.floor(r_cells))
+    offs = np.arange(-w, w + 1)
+    disk = np.hypot(*np.meshgrid(offs, offs)) <= r_cells * (1 + 1e-12)
+
+    def block(reach, t, j0, j1, i0, i1):
+        # every cell left keeps ``need`` from each hull at ``t``: a step that ends there, and
+        # the next step that starts there, keep the margin
+        if len(obs):
+            Q = Q0 + Vo * (t - t0)
+            clear_stencils(reach, j0, j1, i0, i1, stack, which,
+                           np.rint((Q[:, 1] - Y[0, 0]) / cell).astype(np.int64),
+                           np.rint((Q[:, 0] - X[0, 0]) / cell).astype(np.int64))
+
+    # the first step, from the robot's real place to the centres within one step, exactly
+    size = X.shape[0]
+    j0 = i0 = n - w  # the window that holds all that is reachable (it grows by w a step)
+    j1 = i1 = n + w + 1
+    reach = np.hypot(X - pos[0], Y - pos[1]) <= step * (1 + 1e-12)
+    reach &= free
+    reach = _first_step(ctx, reach, X, Y, pos, t0, t0 + dt, obs, hulls, keep)
+    block(reach, t0 + dt, j0, j1, i0, i1)
+    if not reach.any():
+        return None
+    sets = [reach]
+    for k in range(2, steps + 1):
+        prev = sets[-1]
+        j0, j1 = max(0, j0 - w), min(size, j1 + w)
+        i0, i1 = max(0, i0 - w), min(size, i1 + w)
+        reach = np.zeros_like(prev)
+        reach[j0:j1, i0:i1] = ndimage.binary_dilation(prev[j0:j1, i0:i1], structure=disk)
+        reach &= free
+        block(reach, t0 + k * dt, j0, j1, i0, i1)
+        if not reach.any():
+            return None
+        sets.append(reach)
+    return _trace(sets, X, Y, pos, t0, dt, r_cells, pos if target is None else target)
+
+
+def _geom(hull: np.ndarray):
+    """The shapely geometry of a hull (a point or a segment when it has no area)."""
+    import shapely
+
+    if len(hull) >= 3:
+        return shapely.Polygon(hull)
+    return shapely.LineString(hull) if len(hull) == 2 else shapely.Point(hull[0])
+
+
+def _stencil_stack(stencils: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """The distinct stencils padded to one (odd) size, and each obstacle's index in it."""
+    ids: dict[int, int] = {}
+    uniq: list[np.ndarray] = []
+    which = np.empty(len(stencils), dtype=np.int64)
+    for p, st in enumerate(stencils):
+        k = ids.get(id(st))
+        if k is None:
+            k = ids[id(st)] = len(uniq)
+            uniq.append(st)
+        which[p] = k
+    size = max((st.shape[0] for st in uniq), default=1)
+    stack = np.zeros((max(1, len(uniq)), size, size), dtype=np.bool_)
+    for k, st in enumerate(uniq):
+        o = (size - st.shape[0]) // 2
+        stack[k, o:o + st.shape[0], o:o + st.shape[1]] = st
+    return stack, which
+
+
+def _hull(shape) -> np.ndarray:
+    shape = np.ascontiguousarray(shape, dtype=float)
+    key = shape.tobytes()
+    h = _HULLS.get(key)
+    if h is None:
+        if len(_HULLS) > 4096:
+            _HULLS.clear()
+        h = _HULLS[key] = convex_hull(shape)
+    return h
+
+
+def _stencil(shape, need: float, cell: float) -> np.ndarray:
+    """The cells to clear around an obstacle whose reference point is at the centre cell:
+    those within ``need`` of its hull, for any place of the reference point in that cell (its
+    distance to the centre is at most half a diagonal, which the stencil adds). Cached."""
+    shape = np.ascontiguousarray(shape, dtype=float)
+    key = (shape.tobytes(), need, cell)
+    st = _STENCILS.get(key)
+    if st is None:
+        if len(_STENCILS) > 4096:
+            _STENCILS.clear()
+        st = _STENCILS[key] = _stencil_of(_hull(shape), need, cell)
+    return st
+
+
+def _stencil_of(hull: np.ndarray, need: float, cell: float) -> np.ndarray:
+    h = cell * math.sqrt(0.5)
+    r = float(np.max(np.hypot(*hull.T))) + need + h
+    m = int(math.ceil(r / cell))
+    g = np.arange(-m, m + 1) * cell
+    GX, GY = np.meshgrid(g, g)
+    P = np.column_stack([GX.ravel(), GY.ravel()])
+    return (distance_to_convex(P, hull) < need + h).reshape(GX.shape)
+
+
+def _first_step(ctx, reach, X, Y, pos, t0, t1, obs, hulls, keep) -> np.ndarray:
+    """The cells of ``reach`` that the straight move from ``pos`` (at ``t0``) to their centre
+    (at ``t1``) reaches keeping ``keep`` from every obstacle, and clear of the statics."""
+    import shapely
+
+    js, iis = np.nonzero(reach)
+    if not len(js):
+        return reach
+    C = np.column_stack([X[js, iis], Y[js, iis]])
+    ok = np.ones(len(C), dtype=bool)
+    for b, h in zip(obs, hulls, strict=True):
+        A = pos - b.position(t0)
+        B = C - b.position(t1)
+        lines = shapely.linestrings(np.stack([np.broadcast_to(A, B.shape), B], axis=1))
+        ok &= shapely.distance(lines, _geom(h)) >= keep
+    if ctx.static_packed.count:
+        sel = np.flatnonzero(ok)
+        ok[sel] = segments_free(np.repeat(pos[None, :], len(sel), axis=0), C[sel],
+                                ctx.static_packed, ctx.tol)
+    out = np.zeros_like(reach)
+    out[js[ok], iis[ok]] = True
+    return out
+
+
+def _trace(sets, X, Y, pos, t0, dt, r_cells, target) -> np.ndarray:
+    """The way from ``pos`` to the cell reachable at the horizon nearest ``target``, traced
+    back through the reachable sets of the steps (each predecessor the nearest in reach)."""
+    depth = ndimage.distance_transform_edt(sets[-1])
+    js, iis = np.nonzero(depth >= depth.max() - 1e-9)
+    end = np.column_stack([X[js, iis], Y[js, iis]])
+    k = int(np.argmin(np.hypot(*(end - np.asarray(target, float)).T)))
+    cur = (int(js[k]), int(iis[k]))
+    rows = [[t0 + len(sets) * dt, X[cur], Y[cur]]]
+    w = int(math.floor(r_cells))
+    for s in range(len(sets) - 2, -1, -1):
+        a0, b0 = max(0, cur[0] - w), max(0, cur[1] - w)
+        pj, pi = np.nonzero(sets[s][a0:cur[0] + w + 1, b0:cur[1] + w + 1])
+        pj, pi = pj + a0, pi + b0
+        d = np.hypot(pj - cur[0], pi - cur[1])
+        best = int(np.argmin(np.where(d <= r_cells * (1 + 1e-12), d, np.inf)))
+        cur = (int(pj[best]), int(pi[best]))
+        rows.append([t0 + (s + 1) * dt, X[cur], Y[cur]])
+    rows.append([t0, float(pos[0]), float(pos[1])])
+    return np.array(rows[::-1], dtype=float)
+
+
+def _still_clear(ctx: DynamicContext, way, t0: float, pos, known: list[Sensed]):
+    """The rest of the last way out, from ``(t0, pos)`` on, when the robot is on it, at least
+    a sensing period of it is left, and it still keeps the margin from every sensed
+    obstacle's current prediction (checked exactly, piece by piece); else None.
+
+    A new search from a place on the last way can fail where the last way does not: its
+    horizon reaches further. Keeping to the last way then buys the time it has left."""
+    if way is None or not (way[0, 0] < t0 <= way[-1, 0] - ctx.period + 1e-9):
+        return None
+    at = np.array([np.interp(t0, way[:, 0], way[:, 1]), np.interp(t0, way[:, 0], way[:, 2])])
+    if math.dist(at, pos) > 10.0 * ctx.tol:
+        return None
+    rest = np.vstack([[t0, pos[0], pos[1]], way[way[:, 0] > t0 + 1e-6]])
+    if len(known):
+        import shapely
+
+        A, B = rest[:-1], rest[1:]
+        for b in known:
+            h = _hull(b.shape)
+            qa = np.array([b.position(t) for t in A[:, 0]])
+            qb = np.array([b.position(t) for t in B[:, 0]])
+            lines = shapely.linestrings(np.stack([A[:, 1:] - qa, B[:, 1:] - qb], axis=1))
+            if np.any(shapely.distance(lines, _geom(h)) < ctx.margin - 0.5 * ctx.tol):
+                return None
+    if ctx.static_packed.count and not np.all(segments_free(
+            rest[:-1, 1:], rest[1:, 1:], ctx.static_packed, ctx.tol)):
+        return None
+    return rest
+
+
+def _escape(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
+            j: int | None) -> Decision | None:
+    """The ``evade`` decision that drives the first sensing period of a way out (towards the
+    route's next vertex; see the module), or None when there is none.
+
+    Its event's ``clearance`` is what the way keeps: the margin, plus the spare when the
+    first search found it."""
+    pos = route.points[0]
+    nxt = route.points[1] if len(route.points) > 1 else pos
+    v_ob = max((b.speed for b in known), default=0.0)
+    if len(known) > ESCAPE_MAX_NEAR:
+        reach = ctx.margin + (ctx.max_speed + v_ob) * ESCAPE_HORIZON + ctx.period * ctx.max_speed
+        q = np.array([b.position(t0) for b in known])
+        rad = np.array([float(np.max(np.hypot(*np.asarray(b.shape, float).T))) for b in known])
+        if np.count_nonzero(np.hypot(*(q - pos).T) <= reach + rad) > ESCAPE_MAX_NEAR:
+            return None  # a crowd: the fan (the search's cost grows with the people near)
+    spare = ESCAPE_SPARE * ctx.period * (ctx.max_speed + v_ob)
+    way = escape_path(ctx, t0, pos, known, target=nxt, extra=spare) if spare > 0 else None
+    if way is None:
+        spare = 0.0
+        way = escape_path(ctx, t0, pos, known, target=nxt)
+        if way is None:
+            way = _still_clear(ctx, ctx._escape_way, t0, pos, known)
+    ctx._escape_way = way
+    if way is None:
+        return None
+    # drive the way itself over the period (a kept way's corners may fall inside it)
+    t1 = t0 + ctx.period
+    e = np.array([np.interp(t1, way[:, 0], way[:, 1]), np.interp(t1, way[:, 0], way[:, 2])])
+    inner = way[(way[:, 0] > t0 + 1e-9) & (way[:, 0] < t1 - 1e-9)]
+    pts, knots = [pos], [[0.0, t0]]
+    for t, p in [*((r[0], r[1:]) for r in inner), (t1, e)]:
+        ds = float(np.hypot(*(p - pts[-1])))
+        if ds > 0.0:
+            pts.append(np.asarray(p, dtype=float))
+        knots.append([knots[-1][0] + ds, float(t)])
+    knots = np.array(knots)
+    ev = {"kind": EventKind.EVADE, "obstacle": j, "clearance": float(ctx.margin + spare)}
+    if len(pts) == 1:
+        ev["at"] = _pt(pos)
+        return Decision(DecisionKind.EVADE, route, knots, obstacle=j, speed=0.0, until=t1,
+                        events=[ev], standing=True, wait_at=pos)
+    back = bool(segments_free(e[None, :], nxt[None, :], ctx.static_packed, ctx.tol)[0]) \
+        if ctx.static_packed.count else True
+    r = Route([*pts, *route.points[1:]] if back else [*pts, *route.points])
+    sp = float(np.max(np.diff(knots[:, 0]) / np.diff(knots[:, 1])))
+    ev.update({"from": _pt(pos), "to": _pt(e), "speed": sp})
+    return Decision(DecisionKind.EVADE, r, knots, obstacle=j, speed=sp, until=t1,
+                    events=[ev])

@@ -1,0 +1,180 @@
+"""The space-time way out (gwac.online.escape): every way it returns passes the exact audit."""
+
+import numpy as np
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+
+from gwac.evaluation import audit
+from gwac.online.context import DynamicContext
+from gwac.online.escape import escape_path
+from gwac.online.route import Sensed
+from gwac.scenario import scenario_from_dict
+
+HEXAGON = [[0.4 * np.cos(a), 0.4 * np.sin(a)] for a in np.arange(6) * np.pi / 3]
+
+
+def _scene(pos, obstacles, statics, margin=0.5, goal=(11.5, 11.5), period=0.1,
+           max_speed=2.0, shape=HEXAGON, world=(0, 0, 12, 12)):
+    """A 12 x 12 m world; ``obstacles``: (start, velocity) of ``shape`` on one straight leg."""
+    return scenario_from_dict({
+        "version": 1, "world": list(world), "margin": margin, "enlarge": "offset",
+        "robot": {"start": list(pos), "goal": list(goal), "speed": min(1.0, max_speed),
+                  "max_speed": max_speed, "sensor_range": 30.0},
+        "static_obstacles": statics,
+        "dynamic_obstacles": [{"shape": shape, "start": list(q),
+                               "legs": [{"velocity": list(v), "duration": 60.0}]}
+                              for q, v in obstacles],
+        "planner": {"method": "exact", "dynamic": {"sensing_period": period}},
+    })
+
+
+def _known(scn):
+    return [Sensed(index=i, t=0.0, q=np.asarray(o.start, float),
+                   v=np.asarray(o.legs[0].velocity, float), shape=np.asarray(o.shape, float))
+            for i, o in enumerate(scn.dynamic_obstacles)]
+
+
+def _check_way(scn, ctx, way, pos):
+    assert way[0].tolist() == [0.0, *map(float, pos)]
+    dt = np.diff(way[:, 0])
+    assert np.allclose(dt, ctx.period)
+    speed = np.hypot(*np.diff(way[:, 1:], axis=0).T) / dt
+    assert speed.max() <= ctx.max_speed * (1 + 1e-9)
+    report = audit(scn, way)
+    assert report.ok, report.violations  # the margin kept from everyone, statics too
+
+
+coords = st.floats(1.0, 11.0, allow_nan=False)
+# people around the robot walking at it, off by up to 0.5 rad: tight ways out, where a
+# search that kept less than the margin between its steps would be caught by the audit
+closing = st.tuples(st.floats(0.0, 2 * np.pi), st.floats(1.2, 4.0), st.floats(0.3, 2.5),
+                    st.floats(-0.5, 0.5))
+TRIANGLE = [[0.01, 0.0], [-0.005, 0.008], [-0.005, -0.008]]
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.tuples(coords, coords), st.lists(closing, min_size=1, max_size=7), st.booleans())
+def test_every_way_out_keeps_the_margin_by_the_exact_audit(pos, people, wall):
+    statics = [[[7.0, 2.0], [8.0, 2.0], [8.0, 10.0], [7.0, 10.0]]] if wall else []
+    assume(not (wall and 6.4 <= pos[0] <= 8.6 and 1.4 <= pos[1] <= 10.6))
+    obstacles = [((pos[0] + r * np.cos(a), pos[1] + r * np.sin(a)),
+                  (-v * np.cos(a + e), -v * np.sin(a + e))) for a, r, v, e in people]
+    scn = _scene(pos, obstacles, statics)
+    ctx = DynamicContext.from_problem(scn)
+    way = escape_path(ctx, 0.0, pos, _known(scn))
+    if way is not None:
+        _check_way(scn, ctx, way, pos)
+
+
+@settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.sampled_from([0.25, 0.5, 0.99]), st.floats(0.2, 2.0), st.floats(-0.3, 0.3),
+       st.floats(0.5, 4.0), st.floats(0.5, 3.0), st.floats(-0.4, 0.4))
+def test_long_steps_and_fast_small_people_keep_the_margin(period, vmax, dy, speed, d, e):
+    # a small person passing fast within a step of the robot: the bound between the steps
+    # (and at the end of the first) is what keeps the margin here
+    pos = (20.0, 20.0)
+    people = [((20.0 - d - speed * period, 20.0 + dy),
+               (speed * np.cos(e), speed * np.sin(e)))]
+    scn = _scene(pos, people, [], margin=0.2, period=period, max_speed=vmax,
+                 shape=TRIANGLE, world=(0, 0, 40, 40), goal=(39.0, 39.0))
+    ctx = DynamicContext.from_problem(scn)
+    way = escape_path(ctx, 0.0, pos, _known(scn), target=pos)
+    if way is not None:
+        _check_way(scn, ctx, way, pos)
+
+
+def test_a_fast_person_just_beyond_the_horizon_is_counted_for_the_whole_search():
+    # a period of 0.99 s gives 3 steps, 2.97 s: a person at 4 m/s that reaches the robot in
+    # 2.9 s counts (the search runs its whole steps, not just ESCAPE_HORIZON)
+    pos = (20.0, 20.0)
+    scn = _scene(pos, [((20.0 - 0.4 - 0.5 - 4.0 * 2.9, 20.0), (4.0, 0.0))], [], period=0.99,
+                 max_speed=0.5, world=(0, 0, 40, 40), goal=(39.0, 39.0))
+    ctx = DynamicContext.from_problem(scn)
+    way = escape_path(ctx, 0.0, pos, _known(scn), target=pos)
+    if way is not None:
+        _check_way(scn, ctx, way, pos)
+
+
+def test_a_way_out_between_a_wall_and_a_row_walking_past_keeps_out_of_both():
+    # the robot stands 1.2 m left of a wall (enlarged: 0.7 m of room); a row of three people
+    # walks down past its left, 1.5 m away
+    row = [((4.0, y), (0.0, -1.0)) for y in (5.0, 6.0, 7.0)]
+    pos = (5.3, 6.0)
+    scn = _scene(pos, row, [[[6.5, 0.0], [12.0, 0.0], [12.0, 12.0], [6.5, 12.0]]],
+                 goal=(1.0, 1.0))
+    ctx = DynamicContext.from_problem(scn)
+    way = escape_path(ctx, 0.0, pos, _known(scn))
+    assert way is not None
+    _check_way(scn, ctx, way, pos)
+
+
+def test_nothing_around_means_a_way_that_stays_near():
+    scn = _scene((6.0, 6.0), [((1.0, 1.0), (0.0, 0.0))], [])
+    ctx = DynamicContext.from_problem(scn)
+    way = escape_path(ctx, 0.0, (6.0, 6.0), _known(scn), target=(6.0, 6.0))
+    assert way is not None and np.hypot(*(way[:, 1:] - 6.0).T).max() < 5.0
+    _check_way(scn, ctx, way, (6.0, 6.0))
+
+
+def test_a_robot_already_inside_a_margin_gets_no_way():
+    scn = _scene((6.0, 6.0), [((6.6, 6.0), (0.0, 0.0))], [])
+    ctx = DynamicContext.from_problem(scn)
+    assert escape_path(ctx, 0.0, (6.0, 6.0), _known(scn)) is None
+
+
+def test_a_robot_boxed_in_by_people_closing_in_gets_no_way():
+    # eight people at 2 m around it walk at it at 2 m/s: within 0.6 s nothing is left
+    ring = [((6.0 + 2.5 * np.cos(a), 6.0 + 2.5 * np.sin(a)),
+             (-2.0 * np.cos(a), -2.0 * np.sin(a))) for a in np.arange(8) * np.pi / 4]
+    scn = _scene((6.0, 6.0), ring, [])
+    ctx = DynamicContext.from_problem(scn)
+    assert escape_path(ctx, 0.0, (6.0, 6.0), _known(scn)) is None
+
+
+def test_a_way_kept_with_spare_clearance_passes_the_audit_of_the_wider_margin():
+    people = [((6.0 + 2.5 * np.cos(a), 6.0 + 2.5 * np.sin(a)),
+               (-1.0 * np.cos(a + 0.3), -1.0 * np.sin(a + 0.3))) for a in (0.0, 2.0, 4.0)]
+    scn = _scene((6.0, 6.0), people, [])
+    ctx = DynamicContext.from_problem(scn)
+    way = escape_path(ctx, 0.0, (6.0, 6.0), _known(scn), extra=0.1)
+    assert way is not None
+    _check_way(_scene((6.0, 6.0), people, [], margin=0.6), ctx, way, (6.0, 6.0))
+
+
+def test_the_rest_of_the_last_way_is_kept_while_it_stays_clear():
+    from gwac.online.escape import _still_clear
+
+    people = [((6.0 + 2.5 * np.cos(a), 6.0 + 2.5 * np.sin(a)),
+               (-1.0 * np.cos(a + 0.3), -1.0 * np.sin(a + 0.3))) for a in (0.0, 2.0, 4.0)]
+    scn = _scene((6.0, 6.0), people, [])
+    ctx = DynamicContext.from_problem(scn)
+    known = _known(scn)
+    way = escape_path(ctx, 0.0, (6.0, 6.0), known)
+    t1 = way[1, 0]
+    rest = _still_clear(ctx, way, t1, way[1, 1:], known)
+    assert rest is not None and np.allclose(rest, way[1:])
+    _check_way(scn, ctx, way, (6.0, 6.0))
+    # the robot is not on it: nothing to keep to
+    assert _still_clear(ctx, way, t1, way[1, 1:] + 0.5, known) is None
+    # someone turns and walks along the rest of the way: it is dropped
+    mid = len(way) // 2
+    q = way[mid, 1:]  # where the way is at its middle instant
+    walker = known[0].__class__(index=9, t=t1, q=q - np.array([1.0, 0.0]) * (way[mid, 0] - t1),
+                                v=np.array([1.0, 0.0]), shape=known[0].shape)
+    assert _still_clear(ctx, way, t1, way[1, 1:], [*known, walker]) is None
+
+
+def test_in_a_crowd_the_last_resort_is_the_fan_alone():
+    from gwac.online.escape import ESCAPE_MAX_NEAR, _escape
+    from gwac.online.route import Route
+
+    def people(k):
+        return [((6.0 + 3.0 * np.cos(a), 6.0 + 3.0 * np.sin(a)), (0.0, 0.0))
+                for a in np.arange(k) * 2 * np.pi / k]
+
+    route = Route(np.array([[6.0, 6.0], [11.5, 11.5]]))
+    for k, searched in ((ESCAPE_MAX_NEAR, True), (ESCAPE_MAX_NEAR + 1, False)):
+        scn = _scene((6.0, 6.0), people(k), [])
+        ctx = DynamicContext.from_problem(scn)
+        d = _escape(ctx, 0.0, route, _known(scn), 0)
+        assert (d is not None) is searched
