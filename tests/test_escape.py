@@ -5,6 +5,7 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from gwac.evaluation import audit
+from gwac.geometry.predicates import segments_free
 from gwac.online.context import DynamicContext
 from gwac.online.escape import escape_path
 from gwac.online.route import Sensed
@@ -42,6 +43,8 @@ def _check_way(scn, ctx, way, pos):
     assert speed.max() <= ctx.max_speed * (1 + 1e-9)
     report = audit(scn, way)
     assert report.ok, report.violations  # the margin kept from everyone, statics too
+    if ctx.static_packed.count:  # and out of the enlarged static obstacles, the robot's model
+        assert segments_free(way[:-1, 1:], way[1:, 1:], ctx.static_packed, ctx.tol).all()
 
 
 coords = st.floats(1.0, 11.0, allow_nan=False)
@@ -64,6 +67,23 @@ def test_every_way_out_keeps_the_margin_by_the_exact_audit(pos, people, wall):
     way = escape_path(ctx, 0.0, pos, _known(scn))
     if way is not None:
         _check_way(scn, ctx, way, pos)
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.floats(0.0, 2 * np.pi), st.floats(0.05, 0.6), st.floats(0.5, 2.0),
+       st.sampled_from([0.1, 0.5, 0.99]))
+def test_ways_round_a_static_corner_stay_out_of_the_enlarged_obstacle(a, gap, speed, period):
+    # the robot just off a corner of a square (enlarged by 0.5), a person coming at it from
+    # the open side: long steps between cell centres could cut the corner
+    square = [[5.0, 5.0], [7.0, 5.0], [7.0, 7.0], [5.0, 7.0]]
+    c = np.array([7.5, 7.5]) + gap * np.array([np.cos(np.pi / 4), np.sin(np.pi / 4)])
+    q = c + 2.5 * np.array([np.cos(a), np.sin(a)])
+    scn = _scene(tuple(c), [(tuple(q), tuple(-speed * np.array([np.cos(a), np.sin(a)])))],
+                 [square], period=period)
+    ctx = DynamicContext.from_problem(scn)
+    way = escape_path(ctx, 0.0, c, _known(scn), target=(6.0, 11.0))
+    if way is not None:
+        _check_way(scn, ctx, way, c)
 
 
 @settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
