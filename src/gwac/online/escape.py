@@ -140,8 +140,20 @@ def escape_path(ctx: DynamicContext, t0: float, pos, known: list[Sensed],
     margin, tol = ctx.margin, ctx.tol
     need = margin + extra + tol + 0.5 * (vmax + vp) * dt
     steps = min(steps, MAX_STEPS)  # (a shorter horizon for very short periods)
-    reach_m = steps * step
     cell = 0.5 * step  # moves: to the 8 neighbours and 2 cells along the axes
+    q0 = np.array([b.position(t0) for b in known]).reshape(-1, 2)
+    rad = np.array([_radius(b.shape) for b in known])
+    near = np.flatnonzero(np.hypot(*(q0 - pos).T) <= rad + need + (vmax + vp) * steps * dt
+                          + cell)
+    obs = [known[k] for k in near]
+    hulls = [_hull(b.shape) for b in obs]
+    Q0 = q0[near]
+    keep = margin + extra - 0.5 * tol  # what the first step keeps (see the module)
+    for q, h, r in zip(Q0, hulls, rad[near], strict=True):
+        if math.dist(q, pos) < r + keep + tol and \
+                distance_to_convex(pos[None, :], h + q)[0] < keep:
+            return None  # within a margin already: no certain way out from here
+    reach_m = steps * step
     n = int(math.ceil(reach_m / cell)) + 1
     ax = np.arange(-n, n + 1) * cell
     X, Y = np.meshgrid(pos[0] + ax, pos[1] + ax)      # [iy, ix]
@@ -160,26 +172,10 @@ def escape_path(ctx: DynamicContext, t0: float, pos, known: list[Sensed],
             shp = shapely.Polygon(poly)
             d = shapely.distance(shapely.points(X.ravel()[sel], Y.ravel()[sel]), shp)
             free.ravel()[sel[d < pad]] = False
-    if known:
-        rad = np.array([float(np.max(np.hypot(*np.asarray(b.shape, float).T))) for b in known])
-        q0 = np.array([b.position(t0) for b in known]).reshape(-1, 2)
-        near = np.flatnonzero(np.hypot(*(q0 - pos).T) <= rad + need + (vmax + vp) * steps * dt
-                              + cell)
-    else:
-        near = np.zeros(0, dtype=int)
-    obs = [known[k] for k in near]
-    hulls = [_hull(b.shape) for b in obs]
-    keep = margin + extra - 0.5 * tol  # what the first step keeps (see the module)
-    for b, h in zip(obs, hulls, strict=True):
-        q = b.position(t0)
-        if math.dist(q, pos) < np.max(np.hypot(*h.T)) + keep + tol and \
-                distance_to_convex(pos[None, :], h + q)[0] < keep:
-            return None  # within a margin already: no certain way out from here
     # the stencils' need rounded up to 1/8 cell (more room kept, never less), so that they
     # can be cached: people share a few shapes
     need_q = math.ceil(need / (0.125 * cell)) * 0.125 * cell
     stack, which = _stencil_stack([_stencil(b.shape, need_q, cell) for b in obs])
-    Q0 = np.array([b.position(t0) for b in obs]).reshape(-1, 2)
     Vo = np.array([b.v for b in obs], dtype=float).reshape(-1, 2)
     r_cells = 2.0  # step / cell
     w = int(math.floor(r_cells))
@@ -259,6 +255,11 @@ def _hull(shape) -> np.ndarray:
     return h
 
 
+def _radius(shape) -> float:
+    """The largest distance of the shape from its reference point (that of its hull)."""
+    return float(np.max(np.hypot(*_hull(shape).T)))
+
+
 def _stencil(shape, need: float, cell: float) -> np.ndarray:
     """The cells to clear around an obstacle whose reference point is at the centre cell:
     those within ``need`` of its hull, for any place of the reference point in that cell (its
@@ -275,7 +276,7 @@ def _stencil(shape, need: float, cell: float) -> np.ndarray:
 
 def _stencil_of(hull: np.ndarray, need: float, cell: float) -> np.ndarray:
     h = cell * math.sqrt(0.5)
-    r = float(np.max(np.hypot(*hull.T))) + need + h
+    r = float(np.max(np.hypot(*hull.T))) + need + h  # (the hull's radius)
     m = int(math.ceil(r / cell))
     g = np.arange(-m, m + 1) * cell
     GX, GY = np.meshgrid(g, g)
@@ -283,21 +284,28 @@ def _stencil_of(hull: np.ndarray, need: float, cell: float) -> np.ndarray:
     return (distance_to_convex(P, hull) < need + h).reshape(GX.shape)
 
 
+def _move_gaps(b: Sensed, hull: np.ndarray, A, ta, B, tb) -> np.ndarray:
+    """Distances from ``b``'s predicted hull of the straight moves from ``A`` (at ``ta``) to
+    ``B`` (at ``tb``), row by row (``A`` or ``ta`` may be one for all): against a straight
+    constant-velocity motion the relative move is straight too."""
+    import shapely
+
+    qa = b.q + b.v * (np.asarray(ta, dtype=float).reshape(-1, 1) - b.t)
+    qb = b.q + b.v * (np.asarray(tb, dtype=float).reshape(-1, 1) - b.t)
+    ra, rb = np.broadcast_arrays(np.asarray(A, float) - qa, np.asarray(B, float) - qb)
+    return shapely.distance(shapely.linestrings(np.stack([ra, rb], axis=1)), _geom(hull))
+
+
 def _first_step(ctx, reach, X, Y, pos, t0, t1, obs, hulls, keep) -> np.ndarray:
     """The cells of ``reach`` that the straight move from ``pos`` (at ``t0``) to their centre
     (at ``t1``) reaches keeping ``keep`` from every obstacle, and clear of the statics."""
-    import shapely
-
     js, iis = np.nonzero(reach)
     if not len(js):
         return reach
     C = np.column_stack([X[js, iis], Y[js, iis]])
     ok = np.ones(len(C), dtype=bool)
     for b, h in zip(obs, hulls, strict=True):
-        A = pos - b.position(t0)
-        B = C - b.position(t1)
-        lines = shapely.linestrings(np.stack([np.broadcast_to(A, B.shape), B], axis=1))
-        ok &= shapely.distance(lines, _geom(h)) >= keep
+        ok &= _move_gaps(b, h, pos, t0, C, t1) >= keep
     if ctx.static_packed.count:
         sel = np.flatnonzero(ok)
         ok[sel] = segments_free(np.repeat(pos[None, :], len(sel), axis=0), C[sel],
@@ -342,17 +350,11 @@ def _still_clear(ctx: DynamicContext, way, t0: float, pos, known: list[Sensed]):
     if math.dist(at, pos) > 10.0 * ctx.tol:
         return None
     rest = np.vstack([[t0, pos[0], pos[1]], way[way[:, 0] > t0 + 1e-6]])
-    if len(known):
-        import shapely
-
-        A, B = rest[:-1], rest[1:]
-        for b in known:
-            h = _hull(b.shape)
-            qa = np.array([b.position(t) for t in A[:, 0]])
-            qb = np.array([b.position(t) for t in B[:, 0]])
-            lines = shapely.linestrings(np.stack([A[:, 1:] - qa, B[:, 1:] - qb], axis=1))
-            if np.any(shapely.distance(lines, _geom(h)) < ctx.margin - 0.5 * ctx.tol):
-                return None
+    A, B = rest[:-1], rest[1:]
+    for b in known:
+        if np.any(_move_gaps(b, _hull(b.shape), A[:, 1:], A[:, 0], B[:, 1:], B[:, 0])
+                  < ctx.margin - 0.5 * ctx.tol):
+            return None
     if ctx.static_packed.count and not np.all(segments_free(
             rest[:-1, 1:], rest[1:, 1:], ctx.static_packed, ctx.tol)):
         return None
@@ -372,7 +374,7 @@ def _escape(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
     if len(known) > ESCAPE_MAX_NEAR:
         reach = ctx.margin + (ctx.max_speed + v_ob) * ESCAPE_HORIZON + ctx.period * ctx.max_speed
         q = np.array([b.position(t0) for b in known])
-        rad = np.array([float(np.max(np.hypot(*np.asarray(b.shape, float).T))) for b in known])
+        rad = np.array([_radius(b.shape) for b in known])
         if np.count_nonzero(np.hypot(*(q - pos).T) <= reach + rad) > ESCAPE_MAX_NEAR:
             return None  # a crowd: the fan (the search's cost grows with the people near)
     spare = ESCAPE_SPARE * ctx.period * (ctx.max_speed + v_ob)
