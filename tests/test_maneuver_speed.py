@@ -1,7 +1,10 @@
 """The shortcuts of gwac.online.maneuver give the results of the plain computations.
 
 - ``_local_dijkstra`` with a ``_FixedPairs`` (segment tests shared by the shapes of one
-  maneuver) gives the detour of testing every pair against all polygons at once;
+  maneuver, and by the maneuvers of one decision) and its graph pruned by a lower bound
+  gives the detour of the graph of all nodes, testing every pair against all polygons;
+- a decision with the per-decision caches (standing obstacles, shared segment tests, the
+  detours that failed) is the decision without them;
 - ``_keep_clear`` measuring only the pairs that can be nearer than ``margin`` takes the move
   (and reports the clearance) of measuring all of them;
 - ``_evade`` skipping candidates that cannot beat the best so far takes the candidate of
@@ -21,6 +24,7 @@ from gwac.geometry import convex_hull
 from gwac.online import DynamicContext, Route, Sensed
 from gwac.online import maneuver as man
 from gwac.online._kernels import shortest_from_first
+from gwac.online.decide import decide
 from gwac.online.forbidden import _in_slack_ring, forbidden_map
 from gwac.scenario import scenario_from_dict
 
@@ -54,30 +58,46 @@ def _crowd(rng, n, moving):
     return out
 
 
-@settings(max_examples=30, deadline=None)
+def _swept(hull, rng):
+    """An obstacle's shapes as :func:`gwac.online.maneuver._maneuver` makes them."""
+    here = np.array([rng.uniform(3.5, 6.0), rng.uniform(5.0, 10.0)])
+    v = rng.uniform(-1.5, 1.5, 2)
+    return [hull + here] + [convex_hull(np.vstack([hull + here, hull + here + v * h]))
+                            for h in (2.0, 5.0, 10.0)]
+
+
+@settings(max_examples=60, deadline=None)
 @given(st.integers(0, 2**32 - 1), st.integers(0, 40), st.booleans())
-def test_shared_pair_tests_give_the_same_detours(seed, n_others, static):
+def test_shared_pair_tests_and_pruned_graphs_give_the_same_detours(seed, n_others, static):
     rng = np.random.default_rng(seed)
     ctx = _ctx([BOX] if static else ())
     pos = np.array([rng.uniform(1.0, 3.0), rng.uniform(5.0, 10.0)])
     route = Route([pos, [7.5, rng.uniform(6.0, 9.0)], [14.7, 8.0]])
     hull = convex_hull(_hexagon(0.25 + 0.3 + 0.1))
-    here = np.array([rng.uniform(3.5, 6.0), rng.uniform(5.0, 10.0)])
-    v = rng.uniform(-1.5, 1.5, 2)
-    shapes = [hull + here] + [convex_hull(np.vstack([hull + here, hull + here + v * h]))
-                              for h in (2.0, 5.0, 10.0)]
     others = [hull + rng.uniform([2.0, 2.0], [13.0, 13.0]) for _ in range(n_others)]
     others = [p for p in others if not man._inside(pos, p, ctx.tol)]
     radius = 2.0 * 0.7 + 4.0 * ctx.margin + 20.0
-    pairs = man._FixedPairs(ctx, pos, route, others, shapes, radius)
-    for shape in shapes:
-        if man._inside(pos, shape, ctx.tol):
-            continue
-        args = (ctx, pos, route, [shape, *others], radius, *ctx.world)
-        got, ref = man._local_dijkstra(*args, pairs), man._local_dijkstra(*args)
-        assert (got is None) == (ref is None)
-        if ref is not None:
-            assert np.array_equal(got[0], ref[0]) and np.array_equal(got[1], ref[1])
+    fm = type("FM", (), {})()  # what _FixedPairs.of keeps its tests on
+    # obstacles to go round one after the other, as in one decision: two moving ones (the
+    # same others), then one of those standing (the others without it)
+    rounds = [(_swept(hull, rng), others), (_swept(hull, rng), others)]
+    if others:
+        rounds.append(([others[0]], others[1:]))
+    for shapes, rest in rounds:
+        pairs = man._FixedPairs.of(ctx, pos, route, rest, shapes, radius, fm)
+        for shape in shapes:
+            if man._inside(pos, shape, ctx.tol):
+                continue
+            args = (ctx, pos, route, [shape, *rest], radius, *ctx.world)
+            got = man._local_dijkstra(*args, pairs)
+            ref = man._local_dijkstra(*args, prune=False)
+            assert (got is None) == (ref is None)
+            if ref is not None:
+                assert np.array_equal(got[0], ref[0]) and np.array_equal(got[1], ref[1])
+    if not static:  # the same others, route and (no) static nodes: the tests are shared
+        shapes = rounds[0][0]
+        first = man._FixedPairs.of(ctx, pos, route, others, shapes, radius, fm)
+        assert man._FixedPairs.of(ctx, pos, route, others, shapes, radius, fm) is first
 
 
 def _same_decision(a, b):
@@ -85,6 +105,57 @@ def _same_decision(a, b):
     assert np.array_equal(a.knots, b.knots)
     assert np.array_equal(a.route.points, b.route.points)
     assert a.events == b.events
+
+
+def _decide_without_caches(ctx, t0, route, known, monkeypatch):
+    """:func:`gwac.online.decide.decide` with the caches that one decision keeps on its
+    forbidden map emptied before every use (each :func:`_maneuver` works as if it were the
+    first)."""
+    standing, of = man._standing, man._FixedPairs.of.__func__
+
+    def fresh_standing(ctx, t0, pos, known, fm):
+        fm.__dict__.pop("_standing", None)
+        return standing(ctx, t0, pos, known, fm)
+
+    def fresh_of(cls, ctx, pos, route, others, shapes, radius, fm):
+        fm.__dict__.pop("_pairs", None)
+        return of(cls, ctx, pos, route, others, shapes, radius, fm)
+
+    with monkeypatch.context() as m:
+        m.setattr(man, "_failed_detours", lambda fm, t0, pos: set())
+        m.setattr(man, "_standing", fresh_standing)
+        m.setattr(man._FixedPairs, "of", classmethod(fresh_of))
+        return decide(ctx, t0, route, known)
+
+
+def test_the_caches_of_one_decision_change_nothing(monkeypatch):
+    # crowds round the robot, a third standing still: W/A C maneuvers (several obstacles
+    # to go round in one decision) and evades; each decision is the one without the caches
+    kinds = []
+    for seed in range(40):
+        rng = np.random.default_rng(seed)
+        ctx = _ctx([BOX] if seed % 2 else ())
+        pos = rng.uniform([5.0, 6.0], [8.0, 9.0])
+        route = Route([pos, [10.0, rng.uniform(4.0, 11.0)], [14.7, 8.0]])
+        known = _crowd(rng, 30, 0.67)
+        known = [b for b in known if not man._inside(pos, b.shape + b.q, ctx.tol)]
+        got = decide(ctx, 0.0, route, known)
+        ref = _decide_without_caches(ctx, 0.0, route, known, monkeypatch)
+        _same_decision(got, ref)
+        kinds.append(got.kind.name)
+    # the cases the caches are for came up
+    n_man = kinds.count("MANEUVER")
+    assert n_man >= 5 and n_man + kinds.count("EVADE") >= 10, kinds
+
+
+def test_shapes_grouped_by_size_give_shapelys_polygons_and_radii():
+    import shapely
+
+    tri = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
+    shapes = [_hexagon(0.3), np.array(BOX) - 6.0, _hexagon(0.2), tri]
+    polys = man._shapely_polygons(shapes)
+    assert all(p.equals_exact(shapely.Polygon(s), 0.0) for p, s in zip(polys, shapes, strict=True))
+    assert np.array_equal(man._radii(shapes), [np.max(np.hypot(*s.T)) for s in shapes])
 
 
 @settings(max_examples=30, deadline=None)

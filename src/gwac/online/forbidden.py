@@ -417,13 +417,13 @@ def forbidden_map(ctx: DynamicContext, route: Route, known: list[Sensed], t0: fl
             arrays = (HN, HC, HOFF, reach, Q, V, TS, maxv)
         else:
             hp, arrays = _HullSet(np.zeros((0, 2)), np.zeros(0), np.zeros(1, np.int64)), None
-        cache.fm = (hp, arrays)
+        cache.fm = (hp, arrays, tuple(o.index for o in known))
         cache.fm_key = key
         cache.fm_refs = list(known)  # no identity of the key is reused while it is cached
-    hp, arrays = cache.fm
+    hp, arrays, index = cache.fm
     A, U, S, L = route.segments()
     t_hi = t0 + ctx.horizon
-    obstacles = [o.index for o in known]
+    obstacles = list(index)
     if not known or len(L) == 0:
         z = np.zeros((0, 4, 2))
         return ForbiddenMap(route, obstacles, hp, z, np.zeros(0, np.int64), np.zeros((0, 4)),

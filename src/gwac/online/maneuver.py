@@ -54,32 +54,33 @@ def _maneuver(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
     # other obstacles standing still nearby are obstacles of the local graph too (two of them
     # side by side make one wall), unless the robot is already in one's enlarged shape
     others = []
-    for k, b in enumerate(known):
-        if k == kh or not b.stopped:
-            continue
-        poly = fm.hull(k) + b.position(t0)
-        c = poly.mean(axis=0)
-        reach = radius + float(np.max(np.hypot(*(poly - c).T)))
-        if (math.dist(c, pos) <= reach or math.dist(c, here) <= reach) and \
-                not _inside(pos, poly, ctx.tol):
+    for k, poly, c, extent in _standing(ctx, t0, pos, known, fm):
+        reach = radius + extent
+        if k != kh and (math.dist(c, pos) <= reach or math.dist(c, here) <= reach):
             others.append(poly)
     pairs = None
+    failed = _failed_detours(fm, t0, pos)
     for shape in shapes:
         if _inside(pos, shape, ctx.tol):
             continue
         if pairs is None:
-            pairs = _FixedPairs(ctx, pos, route, others, shapes, radius)
+            pairs = _FixedPairs.of(ctx, pos, route, others, shapes, radius, fm)
         detour = _local_dijkstra(ctx, pos, route, [shape, *others], radius, xmin, ymin, xmax,
                                  ymax, pairs)
         if detour is None:
             continue
         path, rejoin = detour
         found.append(True)
+        # a detour that failed before in this decision (round another shape or obstacle)
+        # fails again: the check below depends on nothing else
+        key = (path.tobytes(), rejoin.tobytes())
+        if key in failed:
+            continue
         new = Route(path, rejoin=rejoin)
         d = decide(ctx, t0, new, known, allow_maneuver=False)
-        if d.kind is DecisionKind.BLOCKED or (d.kind is DecisionKind.WAIT and math.isinf(d.until)):
-            continue
-        if d.kind is DecisionKind.WAIT and d.reason:
+        if d.kind is DecisionKind.BLOCKED or (d.kind is DecisionKind.WAIT and math.isinf(d.until)) \
+                or (d.kind is DecisionKind.WAIT and d.reason):
+            failed.add(key)
             continue
         n_detour = int(np.flatnonzero(np.all(np.isclose(new.points, rejoin), axis=1))[0]) + 1
         ev = {"kind": EventKind.MANEUVER, "obstacle": ob.index,
@@ -91,11 +92,48 @@ def _maneuver(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
     return None
 
 
-class _FixedPairs:
-    """Segment tests shared by the local graphs of one :func:`_maneuver` call.
+def _failed_detours(fm: ForbiddenMap, t0: float, pos: np.ndarray) -> set[tuple[bytes, bytes]]:
+    """The detours (path and rejoin vertex, as bytes) that failed their check in this
+    decision's :func:`_maneuver` calls so far (kept on ``fm``)."""
+    key = (t0, pos[0], pos[1])
+    got = getattr(fm, "_failed", None)
+    if got is None or got[0] != key:
+        got = (key, set())
+        fm._failed = got
+    return got[1]
 
-    Its graphs (one per shape of the obstacle to go round) have the same other obstacles
-    (``others``), robot position and route; their nodes other than the shape's own ring are
+
+def _standing(ctx: DynamicContext, t0: float, pos: np.ndarray, known: list[Sensed],
+              fm: ForbiddenMap) -> list[tuple[int, np.ndarray, tuple[float, float], float]]:
+    """The obstacles standing still that do not hold the robot at ``pos``, as ``(k, polygon,
+    centre, extent)``: position in ``known``, forbidden shape where it stands (``fm.hull``),
+    its vertices' mean and their greatest distance from it.
+
+    The same for every :func:`_maneuver` of one decision (one ``fm``), so it is kept on
+    ``fm``."""
+    key = (t0, pos[0], pos[1])
+    got = getattr(fm, "_standing", None)
+    if got is not None and got[0] == key:
+        return got[1]
+    out = []
+    for k, b in enumerate(known):
+        if not b.stopped:
+            continue
+        poly = fm.hull(k) + b.position(t0)
+        c = poly.mean(axis=0)
+        if not _inside(pos, poly, ctx.tol):
+            out.append((k, poly, (float(c[0]), float(c[1])),
+                        float(np.max(np.hypot(*(poly - c).T)))))
+    fm._standing = (key, out)
+    return out
+
+
+class _FixedPairs:
+    """Segment tests shared by the local graphs of one decision's :func:`_maneuver` calls.
+
+    Its graphs (one per shape of the obstacle to go round, and per obstacle while the
+    others stay the same, :meth:`of`) have the same other obstacles (``others``), robot
+    position and route; their nodes other than the shape's own ring are
     drawn from the same set: the robot, the others' rings, the static nodes near the robot or
     a shape's centre, the route's vertices. Whether the segment between two of those avoids
     ``others`` and the static obstacles is tested once (lazily) and reused; a segment enters
@@ -103,18 +141,36 @@ class _FixedPairs:
     testing every pair against all polygons at once.
     """
 
+    @classmethod
+    def of(cls, ctx: DynamicContext, pos: np.ndarray, route: Route, others: list[np.ndarray],
+           shapes: list[np.ndarray], radius: float, fm: ForbiddenMap) -> _FixedPairs:
+        """The tests for these graphs: those of an earlier :func:`_maneuver` of the same
+        decision (kept on ``fm``) when its graphs had the same other obstacles (the same
+        arrays), route and static nodes, else new ones."""
+        sn = ctx.static_nodes
+        close = np.zeros(len(sn), dtype=bool)
+        if len(sn):
+            close |= np.hypot(*(sn - pos).T) <= radius
+            for shape in shapes:
+                close |= np.hypot(*(sn - shape.mean(axis=0)).T) <= radius
+        key = (id(route), pos[0], pos[1], tuple(map(id, others)), close.tobytes())
+        got = getattr(fm, "_pairs", None)
+        if got is not None and got[0] == key:
+            return got[1]
+        pairs = cls(ctx, pos, route, others, close)
+        fm._pairs = (key, pairs, route, others)  # no id in the key is reused while kept
+        return pairs
+
     def __init__(self, ctx: DynamicContext, pos: np.ndarray, route: Route,
-                 others: list[np.ndarray], shapes: list[np.ndarray], radius: float):
+                 others: list[np.ndarray], close: np.ndarray):
         self.ctx = ctx
         self.rings = [_push_out(p, ctx.backoff) for p in others]
+        self.ring_nodes = np.vstack([np.zeros((0, 2)), *self.rings])
         self.packed = pack_polygons(others)
         n_ring = sum(len(r) for r in self.rings)
         sn = ctx.static_nodes
         slot = np.full(len(sn), -1, dtype=np.int64)
         if len(sn):
-            close = np.hypot(*(sn - pos).T) <= radius
-            for shape in shapes:
-                close |= np.hypot(*(sn - shape.mean(axis=0)).T) <= radius
             idx = np.flatnonzero(close)
             slot[idx] = 1 + n_ring + np.arange(len(idx))
             n_sn = len(idx)
@@ -152,17 +208,19 @@ def _pairs_cached(n: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _local_dijkstra(ctx, pos, route: Route, shapes, radius, xmin, ymin, xmax, ymax,
-                    pairs: _FixedPairs | None = None):
+                    pairs: _FixedPairs | None = None, prune: bool = True):
     """Shortest detour from ``pos`` around the convex ``shapes`` (the first one the obstacle
     to go round) to a later route vertex, or None.
 
     ``pairs``, when given, holds the tests of the segments between nodes that do not depend
-    on ``shapes[0]`` (``shapes[1:]`` must be its ``others``)."""
+    on ``shapes[0]`` (``shapes[1:]`` must be its ``others``). With ``prune`` the graph
+    leaves out the nodes that a lower bound shows cannot be on a shortest detour (same
+    result, fewer segments to test); without it, the graph of all nodes (the reference)."""
     tol = ctx.tol
     if pairs is None:
         ring = np.vstack([_push_out(p, ctx.backoff) for p in shapes])
     else:
-        ring = np.vstack([_push_out(shapes[0], ctx.backoff), *pairs.rings])
+        ring = np.vstack([_push_out(shapes[0], ctx.backoff), pairs.ring_nodes])
     sn = ctx.static_nodes
     centre = shapes[0].mean(axis=0)
     if len(sn):
@@ -197,6 +255,45 @@ def _local_dijkstra(ctx, pos, route: Route, shapes, radius, xmin, ymin, xmax, ym
         ok_after[i] = clear and not points_strictly_inside(rv[i:i + 1], ob_packed, tol).any()
         clear = clear and bool(seg_free[i])
     remaining = route.length - route.S[1:]
+    ok = np.flatnonzero(ok_after)
+    if not len(ok):
+        return None
+    # A lower bound of the cost (length to a rejoin vertex, then the route's remaining
+    # length) of every path through a node: straight to it, then straight to the best rejoin
+    # vertex. A node whose bound exceeds the best cost cannot be on a shortest path, so the
+    # graph of the nodes within a bound B has the whole graph's shortest detours, as long
+    # as B is at least their cost (plus rounding, ``slop``). First the graph within half
+    # the shape's extent (and two backoffs) of going straight; when its best detour costs
+    # more than that, or it has none, the graph within that cost, or of all nodes.
+    to_rv = np.hypot(cand[:, None, 0] - rv[None, ok, 0], cand[:, None, 1] - rv[None, ok, 1])
+    bound = np.hypot(*(cand - pos).T) + np.min(to_rv + remaining[None, ok], axis=1)
+    direct = float(np.min(np.hypot(*(rv[ok] - pos).T) + remaining[ok]))
+    extent = float(np.max(np.ptp(shapes[0], axis=0)))
+    limit = direct + 0.5 * extent + 2.0 * ctx.backoff if prune else math.inf
+    take = bound <= limit
+    got = _detour_graph(ctx, pos, cand[take], None if pairs is None else ids[take], rv, ok_after,
+                        remaining, shapes, ob_packed, pairs)
+    if got is not None:
+        slop = 1e-9 * (1.0 + got[0])
+        if got[0] + slop <= limit:
+            return got[1:]
+        take2 = bound <= got[0] + slop
+    else:
+        take2 = np.ones(len(cand), dtype=bool)
+    if np.array_equal(take2, take):
+        return None if got is None else got[1:]
+    got = _detour_graph(ctx, pos, cand[take2], None if pairs is None else ids[take2], rv,
+                        ok_after, remaining, shapes, ob_packed, pairs)
+    return None if got is None else got[1:]
+
+
+def _detour_graph(ctx, pos, cand, ids, rv, ok_after, remaining, shapes, ob_packed,
+                  pairs: _FixedPairs | None):
+    """:func:`_local_dijkstra` on the graph of the robot, the nodes ``cand`` (``ids``: their
+    ids in ``pairs``) and the route vertices ``rv``: ``(cost, path, rejoin vertex)`` of the
+    shortest detour, or None."""
+    tol = ctx.tol
+    nseg = len(rv)
     nodes = np.vstack([pos[None, :], cand, rv])
     n = len(nodes)
     ii, jj = _pairs_of(n)
@@ -243,7 +340,7 @@ def _local_dijkstra(ctx, pos, route: Route, shapes, radius, xmin, ymin, xmax, ym
         walk.append(p)
     walk = walk[::-1]
     path = np.vstack([nodes[walk], rv[bi + 1:]])
-    return path, rv[bi]
+    return best, path, rv[bi]
 
 
 #: 16 unit directions, counter-clockwise from +x (step-aside places, evasive moves)
@@ -262,6 +359,19 @@ def _evade_candidates(ctx: DynamicContext, pos: np.ndarray) -> np.ndarray:
     unit = max(ctx.margin, 1.0)
     cand = np.concatenate([pos + _DIRS16 * d for d in (1.0 * unit, 2.5 * unit, 5.0 * unit)])
     return cand[in_world(cand, ctx.world, ctx.tol)]
+
+
+#: metres of the route beyond a step-aside place that :func:`_evade` maps (>> SEG_EXT)
+_EVADE_REACH = 1e-3
+
+
+def _head(pos: np.ndarray, e: np.ndarray, rest: np.ndarray, beyond: float) -> np.ndarray:
+    """The points ``pos, e, rest...`` up to the first one more than ``beyond`` metres of
+    route past ``e`` (all of them when there is none)."""
+    pts = np.vstack([pos, e, rest])
+    seg = np.hypot(*np.diff(pts[1:], axis=0).T)
+    past = np.flatnonzero(np.cumsum(seg) > beyond)
+    return pts if not len(past) else pts[:past[0] + 3]
 
 
 def _evade(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
@@ -291,18 +401,22 @@ def _evade(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
         # (the first best is kept) needs no forbidden map
         if best is not None and (far - t_arr) - 0.01 * d < best[0]:
             continue
-        r = Route(np.vstack([pos, e, route.points[1:] if back[i] else route.points]))
-        fm = forbidden_map(ctx, r, known, t0, plain)
+        rest = route.points[1:] if back[i] else route.points
+        # The schedule (go to e, stand there) only meets the polygons of the first segment
+        # and, within SEG_EXT of e, of the next ones: the map of the route's first
+        # ``_EVADE_REACH`` metres beyond e is the whole route's there (and cheaper).
+        fm = forbidden_map(ctx, Route(_head(pos, e, rest, _EVADE_REACH)), known, t0, plain)
         th, _, kh = fm.first_hit(np.array([[0.0, t0], [d, t_arr], [d, far]]))
         if kh >= 0 and th <= t_arr + look:
             continue
         safe = min(th, far) - t_arr
         score = safe - 0.01 * d
         if best is None or score > best[0]:
-            best = (score, r, d, t_arr, safe)
+            best = (score, e, rest, d, t_arr, safe)
     if best is None:
         return None
-    _, r, d, t_arr, safe = best
+    _, e, rest, d, t_arr, safe = best
+    r = Route(np.vstack([pos, e, rest]))
     t_stop = t_arr + max(ctx.period, 0.5 * safe)
     knots = np.array([[0.0, t0], [d, t_arr], [d, t_stop]])
     e = r.points[1]
@@ -335,7 +449,6 @@ def _keep_clear(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed
     (standing first on a tie). The robot moves for one sensing period and decides again; the
     ``evade`` event carries the clearance it expects.
     """
-    import shapely
 
     pos = route.points[0]
     H = ctx.look(EVADE_HORIZON)
@@ -361,18 +474,19 @@ def _keep_clear(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed
     v_ob = max((b.speed for b in known), default=0.0)
     cap = ctx.margin + ctx.period * (ctx.max_speed + v_ob)
     reach = H * (ctx.max_speed + v_ob) + cap
-    radius = [float(np.max(np.hypot(*b.shape.T))) for b in known]
-    near_i = [i for i, b in enumerate(known) if math.dist(b.position(t0), pos) <= reach + radius[i]]
+    radius = _radii([b.shape for b in known])
+    at = [b.position(t0) for b in known]
+    near_i = [i for i, q in enumerate(at) if math.dist(q, pos) <= reach + radius[i]]
     near = [known[i] for i in near_i]
     if near:
         # relative to each obstacle's reference point the robot moves on two straight pieces
         # (moving, then standing): all (obstacle, candidate) pieces in two shapely calls
-        q0 = np.array([b.position(t0) for b in near])               # (k, 2)
+        q0 = np.array([at[i] for i in near_i])                      # (k, 2)
         bv = np.array([b.v for b in near])                          # (k, 2)
         a = np.broadcast_to((pos - q0)[:, None, :], (len(near), len(vel), 2))
         m = a + (vel[None, :, :] - bv[:, None, :]) * move[None, :, None]
         e = m - bv[:, None, :] * (H - move)[None, :, None]
-        polys = np.array([shapely.Polygon(b.shape) for b in near], dtype=object)
+        polys = _shapely_polygons([b.shape for b in near])
         seg1 = np.stack([a, m], axis=2)                             # (k, c, 2, 2)
         seg2 = np.stack([m, e], axis=2)
         # Only a clearance below ``cap`` changes a candidate's score: a pair whose pieces
@@ -412,6 +526,33 @@ def _keep_clear(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed
     ev.update({"from": _pt(pos), "to": _pt(e), "speed": sp})
     return Decision(DecisionKind.EVADE, r, knots, obstacle=j, speed=sp,
                     until=t0 + ctx.period, events=[ev])
+
+
+def _by_size(arrays: list[np.ndarray]) -> dict[tuple, list[int]]:
+    """Positions of the arrays in ``arrays`` grouped by shape (so each group stacks)."""
+    groups: dict[tuple, list[int]] = {}
+    for i, a in enumerate(arrays):
+        groups.setdefault(a.shape, []).append(i)
+    return groups
+
+
+def _radii(shapes: list[np.ndarray]) -> np.ndarray:
+    """``max |vertex|`` of each shape (vertices around its reference point)."""
+    out = np.empty(len(shapes))
+    for idx in _by_size(shapes).values():
+        V = np.stack([shapes[i] for i in idx])
+        out[idx] = np.max(np.hypot(V[..., 0], V[..., 1]), axis=1)
+    return out
+
+
+def _shapely_polygons(shapes: list[np.ndarray]) -> np.ndarray:
+    """``shapely.Polygon(shape)`` of each shape, made a group of equal sizes at a time."""
+    import shapely
+
+    out = np.empty(len(shapes), dtype=object)
+    for idx in _by_size(shapes).values():
+        out[idx] = shapely.polygons(np.stack([shapes[i] for i in idx]))
+    return out
 
 
 def _origin_dist(p: np.ndarray, q: np.ndarray) -> np.ndarray:

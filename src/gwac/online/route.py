@@ -128,9 +128,13 @@ class Route:
         return Route(np.vstack([p[None, :], rest]), rejoin=rejoin)
 
     def segments(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Start points, unit directions, arc offsets and lengths of the segments."""
-        A = self.points[:-1]
-        L = self.seg_len
-        U = np.diff(self.points, axis=0) / np.where(L > 0, L, 1.0)[:, None]
-        return (np.ascontiguousarray(A), np.ascontiguousarray(U),
-                np.ascontiguousarray(self.S[:-1]), np.ascontiguousarray(L))
+        """Start points, unit directions, arc offsets and lengths of the segments (made on
+        the first call; a route does not change)."""
+        got = self.__dict__.get("_segments")
+        if got is None:
+            A = self.points[:-1]
+            L = self.seg_len
+            U = np.diff(self.points, axis=0) / np.where(L > 0, L, 1.0)[:, None]
+            got = tuple(np.ascontiguousarray(x) for x in (A, U, self.S[:-1], L))
+            self._segments = got
+        return got
