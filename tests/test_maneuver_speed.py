@@ -276,3 +276,53 @@ def test_local_graph_shortest_paths_are_scipys(seed, n, density, ties):
         else:
             u = int(pred[v])
             assert dist[u] + length[min(u, v), max(u, v)] == dist[v]
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(0, 40), st.integers(1, 12))
+def test_first_hits_are_those_of_the_forbidden_maps(seed, n, n_routes):
+    # many routes at once (some of one point, some with repeated points), each with a
+    # schedule of going on and standing: the answers of one map per route
+    from gwac.online.forbidden import first_hits
+
+    rng = np.random.default_rng(seed)
+    ctx = _ctx()
+    known = _crowd(rng, n, 0.7)
+    pos = rng.uniform([4.0, 4.0], [11.0, 11.0])
+    plain = _in_slack_ring(ctx, pos, known, 0.0)
+    routes, plans = [], []
+    for _ in range(n_routes):
+        pts = [pos, *rng.uniform(1.0, 14.0, (int(rng.integers(0, 4)), 2))]
+        if len(pts) > 1 and rng.random() < 0.3:
+            pts.insert(1, pts[1])  # a repeated point, which Route drops
+        r = Route(pts)
+        s = np.sort(rng.uniform(0.0, r.length, 3))
+        t = np.cumsum(rng.uniform(0.0, 3.0, 3))
+        routes.append(r)
+        plans.append(np.column_stack([s, t]))
+    got = first_hits(ctx, [r.segments() for r in routes], plans, known, 0.0, plain)
+    ref = [forbidden_map(ctx, r, known, 0.0, plain).first_hit(k)
+           for r, k in zip(routes, plans, strict=True)]
+    assert np.array_equal(np.array(got), np.array(ref), equal_nan=True)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(0, 4), st.sampled_from([0.0, 1e-4, 1e-3, 1.0]))
+def test_head_segments_are_the_routes(seed, n_rest, near):
+    # places anywhere, some within `near` of the route's next point, some at the robot
+    rng = np.random.default_rng(seed)
+    pos = rng.uniform(0.0, 10.0, 2)
+    ends, rests = [], []
+    for _ in range(8):
+        rest = rng.uniform(0.0, 10.0, (n_rest, 2))
+        e = rng.uniform(0.0, 10.0, 2)
+        if n_rest and rng.random() < 0.5:
+            e = rest[0] + rng.uniform(-near, near, 2)
+        if rng.random() < 0.1:
+            e = pos.copy()
+        ends.append(e)
+        rests.append(rest)
+    got = man._head_segments(pos, np.array(ends), rests, man._EVADE_REACH)
+    for g, e, rest in zip(got, ends, rests, strict=True):
+        ref = Route(man._head(pos, e, rest, man._EVADE_REACH)).segments()
+        assert all(a.shape == b.shape and np.array_equal(a, b) for a, b in zip(g, ref, strict=True))

@@ -28,7 +28,11 @@ def convex_hull(points) -> np.ndarray:
         vertex. With fewer than 3 distinct points, those points (sorted) are returned as they
         are; collinear points give the two ends of their segment.
     """
-    pts = np.unique(np.asarray(points, dtype=float), axis=0)
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    # the distinct points sorted by x, then y (np.unique(axis=0), three times as fast)
+    pts = pts[np.lexsort((pts[:, 1], pts[:, 0]))]
+    if len(pts) > 1:
+        pts = pts[np.concatenate([[True], np.any(pts[1:] != pts[:-1], axis=1)])]
     if len(pts) < 3:
         return pts
     # Python floats: the same IEEE arithmetic as numpy's scalars, without their overhead

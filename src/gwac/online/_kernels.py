@@ -93,11 +93,12 @@ def _forbidden(A, U, S, L, Q, V, TS, HN, HC, HOFF, reach, t_lo, t_hi, maxv, ext)
 
     Segment i starts at A[i] with unit direction U[i], arc offset S[i], length L[i]; obstacle k
     is at Q[k] at time TS[k] with velocity V[k]; its hull half-planes are HN/HC[HOFF[k]:...].
-    Returns ``(polys, cnt, bb, obs)``: the polygons (segment-major, then obstacle order) with
-    at least 3 vertices, their vertex counts, bounding boxes (s_min, t_min, s_max, t_max) and
-    obstacle positions. ``reach[k]`` bounds the distance from obstacle k's reference point to
-    its hull (``inf``: unknown); a pair whose segment stays farther than that from the
-    obstacle's reference path over [t_lo, t_hi] has an empty region and is not clipped.
+    Returns ``(polys, cnt, bb, obs, segs)``: the polygons (segment-major, then obstacle
+    order) with at least 3 vertices, their vertex counts, bounding boxes (s_min, t_min, s_max,
+    t_max), obstacle positions and segments. ``reach[k]`` bounds the distance from obstacle
+    k's reference point to its hull (``inf``: unknown); a pair whose segment stays farther
+    than that from the obstacle's reference path over [t_lo, t_hi] has an empty region and
+    is not clipped.
     """
     nseg = A.shape[0]
     nobs = Q.shape[0]
@@ -137,6 +138,7 @@ def _forbidden(A, U, S, L, Q, V, TS, HN, HC, HOFF, reach, t_lo, t_hi, maxv, ext)
     cnt = np.empty(npair, dtype=np.int64)
     bb = np.empty((npair, 4))
     obs = np.empty(npair, dtype=np.int64)
+    segs = np.empty(npair, dtype=np.int64)
     b1 = np.empty((maxv, 2))
     b2 = np.empty((maxv, 2))
     out = 0
@@ -188,6 +190,7 @@ def _forbidden(A, U, S, L, Q, V, TS, HN, HC, HOFF, reach, t_lo, t_hi, maxv, ext)
                 polys[out, v, 1] = 0.0
             cnt[out] = m
             obs[out] = k
+            segs[out] = i
             bb[out, 0] = polys[out, 0, 0]
             bb[out, 1] = polys[out, 0, 1]
             bb[out, 2] = polys[out, 0, 0]
@@ -198,7 +201,7 @@ def _forbidden(A, U, S, L, Q, V, TS, HN, HC, HOFF, reach, t_lo, t_hi, maxv, ext)
                 bb[out, 2] = max(bb[out, 2], polys[out, v, 0])
                 bb[out, 3] = max(bb[out, 3], polys[out, v, 1])
             out += 1
-    return polys[:out], cnt[:out], bb[:out], obs[:out]
+    return polys[:out], cnt[:out], bb[:out], obs[:out], segs[:out]
 
 
 @njit(cache=True)

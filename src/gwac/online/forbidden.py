@@ -396,7 +396,72 @@ def forbidden_map(ctx: DynamicContext, route: Route, known: list[Sensed], t0: fl
         ``known``); an obstacle whose predicted path stays out of reach of a segment is not
         mapped there.
     """
-    plain = plain or set()
+    hp, arrays, index = _mapped(ctx, known, plain)
+    A, U, S, L = route.segments()
+    t_hi = t0 + ctx.horizon
+    obstacles = list(index)
+    if not known or len(L) == 0:
+        z = np.zeros((0, 4, 2))
+        return ForbiddenMap(route, obstacles, hp, z, np.zeros(0, np.int64), np.zeros((0, 4)),
+                            np.zeros(0, np.int64), t0, t_hi, 4)
+    HN, HC, HOFF, reach, Q, V, TS, maxv = arrays
+    polys, cnt, bb, obs_of, _ = _forbidden(A, U, S, L, Q, V, TS, HN, HC, HOFF, reach,
+                                           float(t0), float(t_hi), maxv, SEG_EXT)
+    return ForbiddenMap(route, obstacles, hp, polys, cnt, bb, obs_of, t0, t_hi, maxv)
+
+
+def first_hits(ctx: DynamicContext, segments: list[tuple[np.ndarray, ...]],
+               knots: list[np.ndarray], known: list[Sensed], t0: float,
+               plain: set[int] | None = None) -> list[tuple[float, float, int]]:
+    """``forbidden_map(ctx, route, known, t0, plain).first_hit(k)`` for many routes, given by
+    their :meth:`Route.segments`, and a schedule ``k`` on each: the same answers, their
+    polygons made in one compiled pass.
+
+    Parameters
+    ----------
+    ctx : DynamicContext
+    segments : list of tuple
+        ``(A, U, S, L)`` of each route, as :meth:`Route.segments` gives them.
+    knots : list of numpy.ndarray, shape (m, 2)
+        The schedule on each route, rows ``(s, t)`` (see :meth:`ForbiddenMap.first_hit`).
+    known : list of Sensed
+    t0 : float
+    plain : set of int, optional
+
+    Returns
+    -------
+    list of tuple
+        ``(t, s, k)`` for each route, ``k`` a position in ``known`` (-1 when safe).
+    """
+    _, arrays, _ = _mapped(ctx, known, plain or set())
+    n = len(segments)
+    out = [(math.inf, math.nan, -1)] * n
+    if not known or not n:
+        return out
+    HN, HC, HOFF, reach, Q, V, TS, maxv = arrays
+    A, U, S, L = (np.ascontiguousarray(np.concatenate(x)) for x in zip(*segments, strict=True))
+    if not len(L):
+        return out
+    first = np.zeros(n + 1, dtype=np.int64)
+    first[1:] = np.cumsum([len(g[3]) for g in segments])
+    polys, cnt, bb, obs_of, seg = _forbidden(A, U, S, L, Q, V, TS, HN, HC, HOFF, reach,
+                                             float(t0), float(t0 + ctx.horizon), maxv, SEG_EXT)
+    # segment-major: the polygons of route c are those of its segments, in one block
+    cut = np.searchsorted(seg, first)
+    for c in range(n):
+        a, b = cut[c], cut[c + 1]
+        k = np.ascontiguousarray(knots[c], dtype=float)
+        if b > a and len(k) >= 2:
+            t, s, o = _first_hit(k[:, 0], k[:, 1], polys[a:b], cnt[a:b], bb[a:b], obs_of[a:b],
+                                 ST_TOL)
+            out[c] = (float(t), float(s), int(o))
+    return out
+
+
+def _mapped(ctx: DynamicContext, known: list[Sensed], plain: set[int]):
+    """``(hp, arrays, index)`` of :func:`forbidden_map` for ``known`` and ``plain``: the hull
+    set, the packed arrays of the compiled kernel and the obstacles' indices (made when the
+    list or ``plain`` changes, else the cached ones)."""
     cache = _cache(ctx)
     key = (tuple(map(id, known)), frozenset(plain))
     if key != cache.fm_key:
@@ -420,15 +485,4 @@ def forbidden_map(ctx: DynamicContext, route: Route, known: list[Sensed], t0: fl
         cache.fm = (hp, arrays, tuple(o.index for o in known))
         cache.fm_key = key
         cache.fm_refs = list(known)  # no identity of the key is reused while it is cached
-    hp, arrays, index = cache.fm
-    A, U, S, L = route.segments()
-    t_hi = t0 + ctx.horizon
-    obstacles = list(index)
-    if not known or len(L) == 0:
-        z = np.zeros((0, 4, 2))
-        return ForbiddenMap(route, obstacles, hp, z, np.zeros(0, np.int64), np.zeros((0, 4)),
-                            np.zeros(0, np.int64), t0, t_hi, 4)
-    HN, HC, HOFF, reach, Q, V, TS, maxv = arrays
-    polys, cnt, bb, obs_of = _forbidden(A, U, S, L, Q, V, TS, HN, HC, HOFF, reach, float(t0),
-                                        float(t_hi), maxv, SEG_EXT)
-    return ForbiddenMap(route, obstacles, hp, polys, cnt, bb, obs_of, t0, t_hi, maxv)
+    return cache.fm

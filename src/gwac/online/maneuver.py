@@ -18,13 +18,21 @@ from ..geometry.predicates import pack_polygons, points_strictly_inside, segment
 from ._kernels import shortest_from_first
 from .context import DynamicContext
 from .decision import Decision, _pt
-from .forbidden import ForbiddenMap, _in_slack_ring, forbidden_map
+from .forbidden import ForbiddenMap, _in_slack_ring, first_hits
 from .kinds import DecisionKind, EventKind
 from .route import Route, Sensed
 
 
 def _inside(p, poly, tol) -> bool:
     return bool(obstacles_containing(p, [poly], tol))
+
+
+def _holding(p: np.ndarray, polys: list[np.ndarray], tol: float) -> np.ndarray:
+    """``[_inside(p, poly, tol) for poly in polys]`` in one compiled call (the same
+    arithmetic, :func:`gwac.geometry.polygons.strictly_inside`)."""
+    if not polys:
+        return np.zeros(0, dtype=bool)
+    return points_strictly_inside(p, pack_polygons(polys), tol)[0]
 
 
 def _push_out(poly: np.ndarray, eps: float) -> np.ndarray:
@@ -60,8 +68,8 @@ def _maneuver(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
             others.append(poly)
     pairs = None
     failed = _failed_detours(fm, t0, pos)
-    for shape in shapes:
-        if _inside(pos, shape, ctx.tol):
+    for shape, holds in zip(shapes, _holding(pos, shapes, ctx.tol), strict=True):
+        if holds:
             continue
         if pairs is None:
             pairs = _FixedPairs.of(ctx, pos, route, others, shapes, radius, fm)
@@ -115,13 +123,12 @@ def _standing(ctx: DynamicContext, t0: float, pos: np.ndarray, known: list[Sense
     got = getattr(fm, "_standing", None)
     if got is not None and got[0] == key:
         return got[1]
+    ks = [k for k, b in enumerate(known) if b.stopped]
+    polys = [fm.hull(k) + known[k].position(t0) for k in ks]
     out = []
-    for k, b in enumerate(known):
-        if not b.stopped:
-            continue
-        poly = fm.hull(k) + b.position(t0)
-        c = poly.mean(axis=0)
-        if not _inside(pos, poly, ctx.tol):
+    for k, poly, holds in zip(ks, polys, _holding(pos, polys, ctx.tol), strict=True):
+        if not holds:
+            c = poly.mean(axis=0)
             out.append((k, poly, (float(c[0]), float(c[1])),
                         float(np.max(np.hypot(*(poly - c).T)))))
     fm._standing = (key, out)
@@ -249,10 +256,11 @@ def _local_dijkstra(ctx, pos, route: Route, shapes, radius, xmin, ymin, xmax, ym
     nseg = len(rv)
     seg_free = segments_free(route.points[:-1], route.points[1:], ob_packed, tol)
     ok_after = np.zeros(nseg, dtype=bool)
+    rv_in = points_strictly_inside(rv, ob_packed, tol).any(axis=1) if nseg else ok_after
     clear = True
     for i in range(nseg - 1, -1, -1):
         # vertex rv[i] is valid when all segments after it are free (segment i+1 onward)
-        ok_after[i] = clear and not points_strictly_inside(rv[i:i + 1], ob_packed, tol).any()
+        ok_after[i] = clear and not rv_in[i]
         clear = clear and bool(seg_free[i])
     remaining = route.length - route.S[1:]
     ok = np.flatnonzero(ok_after)
@@ -374,6 +382,31 @@ def _head(pos: np.ndarray, e: np.ndarray, rest: np.ndarray, beyond: float) -> np
     return pts if not len(past) else pts[:past[0] + 3]
 
 
+def _head_segments(pos: np.ndarray, ends: np.ndarray, rests: list[np.ndarray],
+                   beyond: float) -> list[tuple[np.ndarray, ...]]:
+    """``Route(_head(pos, e, rest, beyond)).segments()`` for each place ``e`` of ``ends``.
+
+    Where the route goes on straight from ``e`` to ``rest[0]``, farther than ``beyond``,
+    and ``e`` is not ``pos`` (the usual case), its two segments are computed for all such
+    places at once, with the same arithmetic as :class:`Route`."""
+    ends = np.asarray(ends, dtype=float).reshape(-1, 2)
+    if not len(ends):
+        return []
+    nxt = np.array([r[0] if len(r) else e for r, e in zip(rests, ends, strict=True)])
+    d1v, d2v = ends - pos, nxt - ends
+    d1, d2 = np.hypot(d1v[:, 0], d1v[:, 1]), np.hypot(d2v[:, 0], d2v[:, 1])
+    plain = (d1 > 1e-12) & (d2 > beyond)
+    out = []
+    for c, e in enumerate(ends):
+        if not plain[c]:
+            out.append(Route(_head(pos, e, rests[c], beyond)).segments())
+            continue
+        L = np.array([d1[c], d2[c]])
+        U = np.array([d1v[c], d2v[c]]) / L[:, None]
+        out.append((np.array([pos, e]), U, np.array([0.0, d1[c]]), L))
+    return out
+
+
 def _evade(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
            j: int) -> Decision | None:
     """Last-resort maneuver: step aside (static-free, inside the world) at top speed to the
@@ -392,21 +425,24 @@ def _evade(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
     plain = _in_slack_ring(ctx, pos, known, t0)
     # a place safe for less than this after arrival leaves no time to get away from it
     look = ctx.look(STEP_ASIDE_SAFE_S)
-    for i in np.flatnonzero(free):
+    idx = np.flatnonzero(free)
+    dist = [float(np.hypot(*(cand[i] - pos))) for i in idx]
+    # The schedule (go to e, stand there) only meets the polygons of the first segment and,
+    # within SEG_EXT of e, of the next ones: the map of the route's first ``_EVADE_REACH``
+    # metres beyond e is the whole route's there. All candidates' maps in one pass.
+    rests = [route.points[1:] if back[i] else route.points for i in idx]
+    plans = [np.array([[0.0, t0], [d, t0 + d / vmax], [d, t0 + d / vmax + 10.0]])
+             for d in dist]
+    hits = first_hits(ctx, _head_segments(pos, cand[idx], rests, _EVADE_REACH), plans, known,
+                      t0, plain)
+    for i, d, rest, (th, _, kh) in zip(idx, dist, rests, hits, strict=True):
         e = cand[i]
-        d = float(np.hypot(*(e - pos)))
         t_arr = t0 + d / vmax
         far = t_arr + 10.0
         # its score is at most (far - t_arr) - 0.01 d: one that cannot beat the best so far
-        # (the first best is kept) needs no forbidden map
+        # (the first best is kept) is not looked at
         if best is not None and (far - t_arr) - 0.01 * d < best[0]:
             continue
-        rest = route.points[1:] if back[i] else route.points
-        # The schedule (go to e, stand there) only meets the polygons of the first segment
-        # and, within SEG_EXT of e, of the next ones: the map of the route's first
-        # ``_EVADE_REACH`` metres beyond e is the whole route's there (and cheaper).
-        fm = forbidden_map(ctx, Route(_head(pos, e, rest, _EVADE_REACH)), known, t0, plain)
-        th, _, kh = fm.first_hit(np.array([[0.0, t0], [d, t_arr], [d, far]]))
         if kh >= 0 and th <= t_arr + look:
             continue
         safe = min(th, far) - t_arr
