@@ -333,7 +333,7 @@ def test_forbidden_map_pruning_and_slack_ring_match_unpruned(seed, n_obs):
     A, U, S, L = route.segments()
     full = _forbidden(A, U, S, L, Q, V, TS, HN, HC, HOFF, np.full(len(reach), np.inf), t0,
                       t0 + ctx.horizon, maxv, SEG_EXT)
-    for a, b in zip((fm.polys, fm.cnt, fm.bb, fm.obs_of), full, strict=True):
+    for a, b in zip((fm.polys, fm.cnt, fm.bb, fm.obs_of), full[:4], strict=True):
         assert np.array_equal(a, b)
     for k in range(n_obs):  # the hulls of the map are the context's, slack included
         n, c = ctx.hull_hp(known[k], 0.0 if k in plain else _slack(ctx, known[k], vref))

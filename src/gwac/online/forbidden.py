@@ -14,7 +14,7 @@ from ._kernels import SEG_EXT, ST_TOL, _first_hit, _forbidden, _start_windows
 from .context import DynamicContext
 from .route import Route, Sensed
 
-__all__ = ["ForbiddenMap", "forbidden_map"]
+__all__ = ["ForbiddenMap", "first_hits", "forbidden_map"]
 
 
 @dataclass
@@ -396,7 +396,7 @@ def forbidden_map(ctx: DynamicContext, route: Route, known: list[Sensed], t0: fl
         ``known``); an obstacle whose predicted path stays out of reach of a segment is not
         mapped there.
     """
-    hp, arrays, index = _mapped(ctx, known, plain)
+    hp, arrays, index = _mapped(ctx, known, plain or set())
     A, U, S, L = route.segments()
     t_hi = t0 + ctx.horizon
     obstacles = list(index)
