@@ -42,6 +42,13 @@ Usage::
     .venv/bin/python benchmarks/crowds.py --runs 48 --strategies gwac,vo --json rows.json
     .venv/bin/python benchmarks/crowd_hindsight.py rows.json [--strategy gwac] [--json out.json]
 
+The same for the paper-like env1/env2 scenes, from the rows of ``benchmarks/env_scan.py``
+(their static obstacles are walls: the enlarged polygons the robot plans with; its worlds
+are larger and its robots faster, so a coarser cell keeps the grids small)::
+
+    .venv/bin/python benchmarks/env_scan.py --seeds 5000 15000 --json env.json
+    .venv/bin/python benchmarks/crowd_hindsight.py env.json --env --cell 0.05 --back 4
+
 It re-runs each run with avoidable violations (its scene rebuilt by ``benchmarks/crowds.py``
 from the row, with ``--crowd``'s threshold) and stops if a run's violations are not the
 row's: it must use the same source tree and settings as the rows.
@@ -88,10 +95,17 @@ class Hindsight:
     dt_liberal, dt_strict : float
         Time steps of the liberal and the conservative check, s (the liberal check's slack
         per step is a cell's diagonal, the conservative one's is proportional to its step).
+    walls : list of array_like, optional
+        Polygons the robot keeps out of (it may touch them) instead of keeping the margin
+        from the static obstacles: the robot's own model of them, the enlarged obstacles
+        (``gwac.online.context.prepare(scn).polygons``), which in ``bbox`` mode are larger
+        than the margin round them. The liberal check leaves them out; the conservative one
+        frees a cell centre only ``tol`` plus half a step at top speed outside them, and
+        checks its first move exactly (``segments_free``, as the planner does).
     """
 
     def __init__(self, scn, cell: float = 0.005, dt_liberal: float = 0.1,
-                 dt_strict: float = 0.02):
+                 dt_strict: float = 0.02, walls=None):
         self.scn = scn
         self.cell = float(cell)
         self.dts = {True: float(dt_liberal), False: float(dt_strict)}
@@ -103,7 +117,9 @@ class Hindsight:
                                 for o in scn.dynamic_obstacles])
         self.vp = max((math.hypot(*leg.velocity) for o in scn.dynamic_obstacles
                        for leg in o.legs), default=0.0)
-        self.statics = [np.asarray(p, float) for p in scn.static_obstacles]
+        self.walls = None if walls is None else [np.asarray(p, float) for p in walls]
+        self.statics = [] if walls is not None else [np.asarray(p, float)
+                                                      for p in scn.static_obstacles]
         for poly in [*(np.asarray(o.shape, float) for o in scn.dynamic_obstacles),
                      *self.statics]:
             if not _convex(poly):
@@ -163,6 +179,8 @@ class Hindsight:
                                  (pts[:, 1] >= lo[1]) & (pts[:, 1] <= hi[1]))
             if len(sel):
                 world.ravel()[sel[_dist_to_convex(pts[sel], poly) < need]] = False
+        if self.walls and not liberal:
+            self._wall_cells(world, X, Y, self.tol + 0.5 * self.vmax * dt)
         reach = np.zeros_like(world)
         reach[n, n] = True
         people = list(range(len(self.tracks)))
@@ -216,6 +234,21 @@ class Hindsight:
         rows[-1][1:] = [float(pos0[0]), float(pos0[1])]  # the start, exactly
         return np.array(rows[::-1], dtype=float)
 
+    def _wall_cells(self, world, X, Y, need) -> None:
+        """Clear the cells of ``world`` whose centre is inside a wall or nearer than ``need``
+        to one (shapely distances: a wall need not be convex). Moving straight between two
+        such centres, at most ``2 (need - tol)`` apart, the robot stays ``tol`` outside."""
+        import shapely
+
+        pts = np.column_stack([X.ravel(), Y.ravel()])
+        for poly in self.walls:
+            lo, hi = poly.min(axis=0) - need, poly.max(axis=0) + need
+            sel = np.flatnonzero((pts[:, 0] >= lo[0]) & (pts[:, 0] <= hi[0]) &
+                                 (pts[:, 1] >= lo[1]) & (pts[:, 1] <= hi[1]))
+            if len(sel):
+                d = shapely.distance(shapely.points(pts[sel]), shapely.Polygon(poly))
+                world.ravel()[sel[d < need]] = False
+
     def _may_hold(self, reach, X, Y, tr, rad) -> bool:
         """Whether a person appearing (``tr.appear``) may have a cell of ``reach`` (a superset
         of where the robot can be then) within its margin, by the cells' centres within
@@ -258,6 +291,11 @@ class Hindsight:
             lines = shapely.linestrings(np.stack([np.broadcast_to(pos0, C.shape), C], axis=1))
             for poly in self.statics:
                 ok &= shapely.distance(lines, shapely.Polygon(poly)) >= need
+        if self.walls:  # and out of the walls, by the planner's own test (touching is out)
+            from gwac.geometry.predicates import pack_polygons, segments_free
+
+            ok &= segments_free(np.broadcast_to(pos0, C.shape), C, pack_polygons(self.walls),
+                                self.tol)
         reach[js[~ok], iis[~ok]] = False
 
     def _block(self, reach, X, Y, pos0, R, t, need, people, dt=None):
@@ -388,6 +426,9 @@ def main(argv=None) -> int:
     ap.add_argument("--only", nargs="+", metavar="NAME", help="only these scenes")
     ap.add_argument("--crowd", type=crowds.crowd_value, default=crowds.CROWD, metavar="N",
                     help="planner.dynamic.crowd of the rows' scenes (crowds.py --crowd)")
+    ap.add_argument("--env", action="store_true",
+                    help="the rows are benchmarks/env_scan.py --json's (generated env1/env2 "
+                    "scenes, the gwac strategy); the enlarged static obstacles are walls")
     ap.add_argument("--json", help="write one row per violation here")
     a = ap.parse_args(argv)
     try:
@@ -395,9 +436,15 @@ def main(argv=None) -> int:
         if a.report:
             summary(data["rows"], data["settings"])
             return 0
-        rows = [r for r in data if r["strategy"] == a.strategy]
-    except (OSError, ValueError, KeyError, TypeError) as exc:
-        what = "a --json file of this script" if a.report else "rows of crowds.py --json"
+        if a.env:
+            rows = [{"name": k, "family": k.split("-")[0], "seed": int(k.split("-")[1]),
+                     "avoidable": int(r["avoidable"])} for k, r in data.items()]
+            a.strategy = "gwac"
+        else:
+            rows = [r for r in data if r["strategy"] == a.strategy]
+    except (OSError, ValueError, KeyError, TypeError, IndexError, AttributeError) as exc:
+        what = ("a --json file of this script" if a.report else
+                "rows of env_scan.py --json" if a.env else "rows of crowds.py --json")
         print(f"crowd_hindsight: {a.rows}: not {what} ({exc})", file=sys.stderr)
         return 2
     bad = [r for r in rows if r["avoidable"] and (not a.only or r["name"] in a.only)]
@@ -407,16 +454,24 @@ def main(argv=None) -> int:
     out = []
     t_start = time.perf_counter()
     for r in bad:
-        spec = {k: r.get(k) for k in ("family", "crowd", "seed", "t0", "direction", "start",
-                                      "goal", "name")}
-        scn = crowds.make_scene({**spec, "threshold": a.crowd})
+        if a.env:
+            from gwac.maps.generate import generate_scene
+            from gwac.online.context import prepare
+
+            scn = generate_scene(r["family"], seed=r["seed"])
+            walls = prepare(scn).polygons
+        else:
+            spec = {k: r.get(k) for k in ("family", "crowd", "seed", "t0", "direction",
+                                          "start", "goal", "name")}
+            scn = crowds.make_scene({**spec, "threshold": a.crowd})
+            walls = None
         run = gwac.simulate(scn, method="exact", strategy=a.strategy)
         if len(run.audit.avoidable) != r["avoidable"]:
             print(f"crowd_hindsight: {r['name']}: the re-run has {len(run.audit.avoidable)} "
-                  f"avoidable violations, the row {r['avoidable']}: use the source tree and "
-                  f"--crowd of the rows", file=sys.stderr)
+                  f"avoidable violations, the row {r['avoidable']}: use the source tree "
+                  f"{'' if a.env else 'and --crowd '}of the rows", file=sys.stderr)
             return 1
-        hs = Hindsight(scn, a.cell, a.dt_liberal, a.dt_strict)
+        hs = Hindsight(scn, a.cell, a.dt_liberal, a.dt_strict, walls=walls)
         period = scn.planner.dynamic.sensing_period
         for v in run.audit.avoidable:
             res = verdict(hs, run.trajectory, float(v["t"]), a.after, a.back, period)

@@ -149,3 +149,49 @@ def test_a_gap_narrower_than_two_margins_is_no_way_out():
                               block(5.38, 9.5, 4.1, 4.5)]}).dynamic_obstacles})
     path = crowd_hindsight.Hindsight(wide).escape_path([5.0, 4.95], 0.0, 0.5)
     assert path is not None and audit(wide, path).ok
+
+
+def _walled(seed, n):
+    """A bbox-enlarged static box whose enlarged side the robot stands on (x = 4.7), and
+    ``n`` random walkers near it."""
+    rng = np.random.default_rng(seed)
+    dyn = []
+    for _ in range(n):
+        p = rng.uniform([0.5, -1.5], [1.5, 1.5])
+        v = rng.uniform(-1.5, 1.5, 2)
+        dyn.append({"shape": [[-0.2, -0.2], [0.2, -0.2], [0.2, 0.2], [-0.2, 0.2]],
+                    "start": (np.array([4.7, 5.0]) + p).tolist(),
+                    "legs": [{"velocity": v.tolist(), "duration": 5.0}]})
+    return scenario_from_dict({
+        "version": 1, "world": [0, 0, 10, 10], "margin": 0.3, "enlarge": "bbox",
+        "robot": {"start": [4.7, 5.0], "goal": [9, 9], "speed": 1.0, "max_speed": 2.0,
+                  "sensor_range": 6.0},
+        "static_obstacles": [[[3.0, 4.0], [4.4, 4.0], [4.4, 6.0], [3.0, 6.0]]],
+        "dynamic_obstacles": dyn, "planner": {"method": "exact"},
+    })
+
+
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(0, 2**16), n=st.integers(0, 4))
+def test_a_way_out_past_walls_stays_out_of_them(seed, n):
+    # the robot on the boundary of an enlarged (bbox) static obstacle, walkers about: the
+    # conservative check's way out never enters the enlarged obstacle (the planner's test),
+    # keeps every margin by the exact audit, and the liberal check does not contradict it
+    from gwac.geometry.predicates import pack_polygons, segments_free
+    from gwac.online.context import prepare
+
+    scn = _walled(seed, n)
+    walls = prepare(scn).polygons
+    hs = crowd_hindsight.Hindsight(scn, cell=0.01, walls=walls)
+    path = hs.escape_path([4.7, 5.0], 0.0, 0.6)
+    if n == 0:
+        assert path is not None  # nobody about: the wall alone does not hold the robot
+    if path is None:
+        return
+    assert hs.escape_ends([4.7, 5.0], 0.0, 0.6, liberal=True) is None
+    pts = path[:, 1:]
+    assert segments_free(pts[:-1], pts[1:], pack_polygons(walls), hs.tol).all()
+    assert audit(scn, path).ok
+    speed = np.hypot(*np.diff(pts, axis=0).T) / np.diff(path[:, 0])
+    assert speed.max() <= 2.0 + 1e-9
+
