@@ -21,6 +21,7 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from gwac.geometry import convex_hull
+from gwac.geometry.polygons import obstacles_containing
 from gwac.online import DynamicContext, Route, Sensed
 from gwac.online import maneuver as man
 from gwac.online._kernels import shortest_from_first
@@ -46,6 +47,11 @@ def _ctx(statics=()):
 
 
 BOX = [[6.0, 2.0], [7.0, 2.0], [7.0, 3.5], [6.0, 3.5]]
+
+
+def _holds(p, poly, tol):
+    """Whether ``poly`` holds ``p`` (strictly, farther than ``tol`` inside)."""
+    return bool(obstacles_containing(p, [poly], tol))
 
 
 def _crowd(rng, n, moving):
@@ -75,9 +81,9 @@ def test_shared_pair_tests_and_pruned_graphs_give_the_same_detours(seed, n_other
     route = Route([pos, [7.5, rng.uniform(6.0, 9.0)], [14.7, 8.0]])
     hull = convex_hull(_hexagon(0.25 + 0.3 + 0.1))
     others = [hull + rng.uniform([2.0, 2.0], [13.0, 13.0]) for _ in range(n_others)]
-    others = [p for p in others if not man._inside(pos, p, ctx.tol)]
+    others = [p for p in others if not _holds(pos, p, ctx.tol)]
     radius = 2.0 * 0.7 + 4.0 * ctx.margin + 20.0
-    fm = type("FM", (), {})()  # what _FixedPairs.of keeps its tests on
+    fm = type("FM", (), {"scratch": {}})()  # what _FixedPairs.of keeps its tests on
     # obstacles to go round one after the other, as in one decision: two moving ones (the
     # same others), then one of those standing (the others without it)
     rounds = [(_swept(hull, rng), others), (_swept(hull, rng), others)]
@@ -86,7 +92,7 @@ def test_shared_pair_tests_and_pruned_graphs_give_the_same_detours(seed, n_other
     for shapes, rest in rounds:
         pairs = man._FixedPairs.of(ctx, pos, route, rest, shapes, radius, fm)
         for shape in shapes:
-            if man._inside(pos, shape, ctx.tol):
+            if _holds(pos, shape, ctx.tol):
                 continue
             args = (ctx, pos, route, [shape, *rest], radius, *ctx.world)
             got = man._local_dijkstra(*args, pairs)
@@ -98,6 +104,9 @@ def test_shared_pair_tests_and_pruned_graphs_give_the_same_detours(seed, n_other
         shapes = rounds[0][0]
         first = man._FixedPairs.of(ctx, pos, route, others, shapes, radius, fm)
         assert man._FixedPairs.of(ctx, pos, route, others, shapes, radius, fm) is first
+        if others:  # but not with other others (the same static nodes: none)
+            assert man._FixedPairs.of(ctx, pos, route, others[1:], shapes, radius, fm) \
+                is not first
 
 
 def _same_decision(a, b):
@@ -114,11 +123,11 @@ def _decide_without_caches(ctx, t0, route, known, monkeypatch):
     standing, of = man._standing, man._FixedPairs.of.__func__
 
     def fresh_standing(ctx, t0, pos, known, fm):
-        fm.__dict__.pop("_standing", None)
+        fm.scratch.pop("standing", None)
         return standing(ctx, t0, pos, known, fm)
 
     def fresh_of(cls, ctx, pos, route, others, shapes, radius, fm):
-        fm.__dict__.pop("_pairs", None)
+        fm.scratch.pop("pairs", None)
         return of(cls, ctx, pos, route, others, shapes, radius, fm)
 
     with monkeypatch.context() as m:
@@ -132,20 +141,20 @@ def test_the_caches_of_one_decision_change_nothing(monkeypatch):
     # crowds round the robot, a third standing still: W/A C maneuvers (several obstacles
     # to go round in one decision) and evades; each decision is the one without the caches
     kinds = []
-    for seed in range(40):
+    for seed in range(200):
         rng = np.random.default_rng(seed)
         ctx = _ctx([BOX] if seed % 2 else ())
         pos = rng.uniform([5.0, 6.0], [8.0, 9.0])
         route = Route([pos, [10.0, rng.uniform(4.0, 11.0)], [14.7, 8.0]])
-        known = _crowd(rng, 30, 0.67)
-        known = [b for b in known if not man._inside(pos, b.shape + b.q, ctx.tol)]
+        known = _crowd(rng, int(rng.integers(10, 40)), float(rng.choice([0.33, 0.67])))
+        known = [b for b in known if not _holds(pos, b.shape + b.q, ctx.tol)]
         got = decide(ctx, 0.0, route, known)
         ref = _decide_without_caches(ctx, 0.0, route, known, monkeypatch)
         _same_decision(got, ref)
         kinds.append(got.kind.name)
     # the cases the caches are for came up
     n_man = kinds.count("MANEUVER")
-    assert n_man >= 5 and n_man + kinds.count("EVADE") >= 10, kinds
+    assert n_man >= 25 and n_man + kinds.count("EVADE") >= 50, kinds
 
 
 def test_shapes_grouped_by_size_give_shapelys_polygons_and_radii():
@@ -205,10 +214,16 @@ def _evade_reference(ctx, t0, route, known):
 @settings(max_examples=30, deadline=None)
 @given(st.integers(0, 2**32 - 1), st.integers(0, 60), st.booleans())
 def test_evade_takes_the_best_candidate(seed, n, static):
+    # routes of 2-4 points, the next vertex sometimes on a step-aside place or within a
+    # millimetre of one (where the candidates' maps are cut short: _EVADE_REACH)
     rng = np.random.default_rng(seed)
     ctx = _ctx([BOX] if static else ())
     pos = rng.uniform([4.0, 1.5], [11.0, 10.0])
-    route = Route([pos, [14.7, 8.0]])
+    pts = [pos, *rng.uniform(1.0, 14.0, (int(rng.integers(0, 3)), 2)), [14.7, 8.0]]
+    if rng.random() < 0.5:
+        place = man._evade_candidates(ctx, pos)[int(rng.integers(0, 16))]
+        pts.insert(1, place + rng.choice([0.0, 1e-4, 9e-4, 1.1e-3]) * rng.normal(size=2))
+    route = Route(pts)
     known = _crowd(rng, n, 0.7)
     got = man._evade(ctx, 0.0, route, known, 0)
     ref = _evade_reference(ctx, 0.0, route, known)

@@ -28,8 +28,13 @@ def convex_hull(points) -> np.ndarray:
         vertex. With fewer than 3 distinct points, those points (sorted) are returned as they
         are; collinear points give the two ends of their segment.
     """
-    pts = np.asarray(points, dtype=float).reshape(-1, 2)
-    # the distinct points sorted by x, then y (np.unique(axis=0), three times as fast)
+    pts = np.asarray(points, dtype=float)
+    if pts.size == 0:
+        pts = pts.reshape(0, 2)
+    if pts.ndim != 2 or pts.shape[1] != 2:
+        raise ValueError(f"convex_hull: points of shape (m, 2) expected, not {pts.shape}")
+    # the distinct points sorted by x, then y, as np.unique(axis=0) gives them (three times
+    # as fast; of points equal but for a zero's sign, the first is kept)
     pts = pts[np.lexsort((pts[:, 1], pts[:, 0]))]
     if len(pts) > 1:
         pts = pts[np.concatenate([[True], np.any(pts[1:] != pts[:-1], axis=1)])]

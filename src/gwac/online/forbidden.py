@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -31,6 +31,10 @@ class ForbiddenMap:
     t0: float
     t_hi: float
     maxv: int
+    #: what the decision made with this map keeps for its later steps (the maneuvers'
+    #: standing obstacles, shared segment tests and failed detours,
+    #: :mod:`gwac.online.maneuver`); a map belongs to one decision
+    scratch: dict = field(default_factory=dict, repr=False, compare=False)
 
     def hull(self, k: int) -> np.ndarray:
         """Vertices of the shape used for obstacle position ``k``, around its reference.

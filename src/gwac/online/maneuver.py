@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from ..geometry.convex import convex_hull
-from ..geometry.polygons import in_world, obstacles_containing
+from ..geometry.polygons import in_world
 from ..geometry.predicates import pack_polygons, points_strictly_inside, segments_free
 from ._kernels import shortest_from_first
 from .context import DynamicContext
@@ -23,13 +23,10 @@ from .kinds import DecisionKind, EventKind
 from .route import Route, Sensed
 
 
-def _inside(p, poly, tol) -> bool:
-    return bool(obstacles_containing(p, [poly], tol))
-
-
 def _holding(p: np.ndarray, polys: list[np.ndarray], tol: float) -> np.ndarray:
-    """``[_inside(p, poly, tol) for poly in polys]`` in one compiled call (the same
-    arithmetic, :func:`gwac.geometry.polygons.strictly_inside`)."""
+    """Which of the polygons ``polys`` hold the point ``p`` strictly (farther than ``tol``
+    inside), in one compiled call (the arithmetic of
+    :func:`gwac.geometry.polygons.strictly_inside`)."""
     if not polys:
         return np.zeros(0, dtype=bool)
     return points_strictly_inside(p, pack_polygons(polys), tol)[0]
@@ -104,10 +101,10 @@ def _failed_detours(fm: ForbiddenMap, t0: float, pos: np.ndarray) -> set[tuple[b
     """The detours (path and rejoin vertex, as bytes) that failed their check in this
     decision's :func:`_maneuver` calls so far (kept on ``fm``)."""
     key = (t0, pos[0], pos[1])
-    got = getattr(fm, "_failed", None)
+    got = fm.scratch.get("failed")
     if got is None or got[0] != key:
         got = (key, set())
-        fm._failed = got
+        fm.scratch["failed"] = got
     return got[1]
 
 
@@ -120,7 +117,7 @@ def _standing(ctx: DynamicContext, t0: float, pos: np.ndarray, known: list[Sense
     The same for every :func:`_maneuver` of one decision (one ``fm``), so it is kept on
     ``fm``."""
     key = (t0, pos[0], pos[1])
-    got = getattr(fm, "_standing", None)
+    got = fm.scratch.get("standing")
     if got is not None and got[0] == key:
         return got[1]
     ks = [k for k, b in enumerate(known) if b.stopped]
@@ -131,7 +128,7 @@ def _standing(ctx: DynamicContext, t0: float, pos: np.ndarray, known: list[Sense
             c = poly.mean(axis=0)
             out.append((k, poly, (float(c[0]), float(c[1])),
                         float(np.max(np.hypot(*(poly - c).T)))))
-    fm._standing = (key, out)
+    fm.scratch["standing"] = (key, out)
     return out
 
 
@@ -161,20 +158,21 @@ class _FixedPairs:
             for shape in shapes:
                 close |= np.hypot(*(sn - shape.mean(axis=0)).T) <= radius
         key = (id(route), pos[0], pos[1], tuple(map(id, others)), close.tobytes())
-        got = getattr(fm, "_pairs", None)
+        got = fm.scratch.get("pairs")
         if got is not None and got[0] == key:
             return got[1]
         pairs = cls(ctx, pos, route, others, close)
-        fm._pairs = (key, pairs, route, others)  # no id in the key is reused while kept
+        fm.scratch["pairs"] = (key, pairs, route, others)  # no id of the key is reused while kept
         return pairs
 
     def __init__(self, ctx: DynamicContext, pos: np.ndarray, route: Route,
                  others: list[np.ndarray], close: np.ndarray):
         self.ctx = ctx
-        self.rings = [_push_out(p, ctx.backoff) for p in others]
-        self.ring_nodes = np.vstack([np.zeros((0, 2)), *self.rings])
+        #: the others' rings of nodes (pushed out by ``backoff``), one after the other
+        self.ring_nodes = np.vstack([np.zeros((0, 2)),
+                                     *(_push_out(p, ctx.backoff) for p in others)])
         self.packed = pack_polygons(others)
-        n_ring = sum(len(r) for r in self.rings)
+        n_ring = len(self.ring_nodes)
         sn = ctx.static_nodes
         slot = np.full(len(sn), -1, dtype=np.int64)
         if len(sn):
@@ -485,7 +483,6 @@ def _keep_clear(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed
     (standing first on a tie). The robot moves for one sensing period and decides again; the
     ``evade`` event carries the clearance it expects.
     """
-
     pos = route.points[0]
     H = ctx.look(EVADE_HORIZON)
     speeds = ctx.max_speed * np.array([0.25, 0.5, 1.0])
