@@ -35,10 +35,10 @@ def _known(scn):
             for i, o in enumerate(scn.dynamic_obstacles)]
 
 
-def _check_way(scn, ctx, way, pos):
+def _check_way(scn, ctx, way, pos, substeps=1):
     assert way[0].tolist() == [0.0, *map(float, pos)]
     dt = np.diff(way[:, 0])
-    assert np.allclose(dt, ctx.period)
+    assert np.allclose(dt, ctx.period / substeps)
     speed = np.hypot(*np.diff(way[:, 1:], axis=0).T) / dt
     assert speed.max() <= ctx.max_speed * (1 + 1e-9)
     report = audit(scn, way)
@@ -56,23 +56,25 @@ TRIANGLE = [[0.01, 0.0], [-0.005, 0.008], [-0.005, -0.008]]
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(st.tuples(coords, coords), st.lists(closing, min_size=1, max_size=7), st.booleans())
-def test_every_way_out_keeps_the_margin_by_the_exact_audit(pos, people, wall):
+@given(st.tuples(coords, coords), st.lists(closing, min_size=1, max_size=7), st.booleans(),
+       st.sampled_from([1, 2, 4]))
+def test_every_way_out_keeps_the_margin_by_the_exact_audit(pos, people, wall, sub):
     statics = [[[7.0, 2.0], [8.0, 2.0], [8.0, 10.0], [7.0, 10.0]]] if wall else []
     assume(not (wall and 6.4 <= pos[0] <= 8.6 and 1.4 <= pos[1] <= 10.6))
     obstacles = [((pos[0] + r * np.cos(a), pos[1] + r * np.sin(a)),
                   (-v * np.cos(a + e), -v * np.sin(a + e))) for a, r, v, e in people]
     scn = _scene(pos, obstacles, statics)
     ctx = DynamicContext.from_problem(scn)
-    way = escape_path(ctx, 0.0, pos, _known(scn))
+    way = escape_path(ctx, 0.0, pos, _known(scn), substeps=sub)
     if way is not None:
-        _check_way(scn, ctx, way, pos)
+        _check_way(scn, ctx, way, pos, sub)
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.floats(0.0, 2 * np.pi), st.floats(0.05, 0.6), st.floats(0.5, 2.0),
-       st.sampled_from([0.1, 0.5, 0.99]))
-def test_ways_round_a_static_corner_stay_out_of_the_enlarged_obstacle(a, gap, speed, period):
+       st.sampled_from([0.1, 0.5, 0.99]), st.sampled_from([1, 4]))
+def test_ways_round_a_static_corner_stay_out_of_the_enlarged_obstacle(a, gap, speed, period,
+                                                                      sub):
     # the robot just off a corner of a square (enlarged by 0.5), a person coming at it from
     # the open side: long steps between cell centres could cut the corner
     square = [[5.0, 5.0], [7.0, 5.0], [7.0, 7.0], [5.0, 7.0]]
@@ -81,15 +83,15 @@ def test_ways_round_a_static_corner_stay_out_of_the_enlarged_obstacle(a, gap, sp
     scn = _scene(tuple(c), [(tuple(q), tuple(-speed * np.array([np.cos(a), np.sin(a)])))],
                  [square], period=period)
     ctx = DynamicContext.from_problem(scn)
-    way = escape_path(ctx, 0.0, c, _known(scn), target=(6.0, 11.0))
+    way = escape_path(ctx, 0.0, c, _known(scn), target=(6.0, 11.0), substeps=sub)
     if way is not None:
-        _check_way(scn, ctx, way, c)
+        _check_way(scn, ctx, way, c, sub)
 
 
 @settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.sampled_from([0.25, 0.5, 0.99]), st.floats(0.2, 2.0), st.floats(-0.3, 0.3),
-       st.floats(0.5, 4.0), st.floats(0.5, 3.0), st.floats(-0.4, 0.4))
-def test_long_steps_and_fast_small_people_keep_the_margin(period, vmax, dy, speed, d, e):
+       st.floats(0.5, 4.0), st.floats(0.5, 3.0), st.floats(-0.4, 0.4), st.sampled_from([1, 2, 4]))
+def test_long_steps_and_fast_small_people_keep_the_margin(period, vmax, dy, speed, d, e, sub):
     # a small person passing fast within a step of the robot: the bound between the steps
     # (and at the end of the first) is what keeps the margin here
     pos = (20.0, 20.0)
@@ -98,9 +100,9 @@ def test_long_steps_and_fast_small_people_keep_the_margin(period, vmax, dy, spee
     scn = _scene(pos, people, [], margin=0.2, period=period, max_speed=vmax,
                  shape=TRIANGLE, world=(0, 0, 40, 40), goal=(39.0, 39.0))
     ctx = DynamicContext.from_problem(scn)
-    way = escape_path(ctx, 0.0, pos, _known(scn), target=pos)
+    way = escape_path(ctx, 0.0, pos, _known(scn), target=pos, substeps=sub)
     if way is not None:
-        _check_way(scn, ctx, way, pos)
+        _check_way(scn, ctx, way, pos, sub)
 
 
 def test_a_fast_person_just_beyond_the_horizon_is_counted_for_the_whole_search():
@@ -198,3 +200,37 @@ def test_in_a_crowd_the_last_resort_is_the_fan_alone():
         ctx = DynamicContext.from_problem(scn)
         d = _escape(ctx, 0.0, route, _known(scn), 0)
         assert (d is not None) is searched
+
+
+def test_quarter_period_steps_find_the_narrow_way_that_period_steps_miss():
+    # a bar across the world comes up at the robot (5 m/s top speed, 0.1 s period); its
+    # only way out is up through a 0.4 m wide corridor between the margins of two people
+    # standing side by side. Period steps need 0.25 m more than the margin between their
+    # checks, and no cell centre of theirs has it on both sides; quarter periods need a
+    # quarter of that
+    sq = [[-0.2, -0.2], [0.2, -0.2], [0.2, 0.2], [-0.2, 0.2]]
+    pos = (5.0, 5.0)
+    scn = scenario_from_dict({
+        "version": 1, "world": [0, 0, 10, 10], "margin": 0.3, "enlarge": "offset",
+        "robot": {"start": list(pos), "goal": [5.0, 9.5], "speed": 1.0, "max_speed": 5.0,
+                  "sensor_range": 30.0},
+        "dynamic_obstacles": [
+            {"shape": [[-6, -0.1], [6, -0.1], [6, 0.1], [-6, 0.1]], "start": [5.0, 4.2],
+             "legs": [{"velocity": [0.0, 1.0], "duration": 60.0}]},
+            {"shape": sq, "start": [4.3, 6.0], "legs": [{"velocity": [0, 0], "duration": 60}]},
+            {"shape": sq, "start": [5.7, 6.0], "legs": [{"velocity": [0, 0], "duration": 60}]}],
+        "planner": {"method": "exact", "dynamic": {"sensing_period": 0.1}},
+    })
+    ctx = DynamicContext.from_problem(scn)
+    assert escape_path(ctx, 0.0, pos, _known(scn)) is None
+    way = escape_path(ctx, 0.0, pos, _known(scn), substeps=4)
+    assert way is not None and way[-1, 2] > 6.5  # through the corridor, past the people
+    _check_way(scn, ctx, way, pos, 4)
+    # and W/A C's last resort takes it (the first two searches fail, no way is kept)
+    from gwac.online.escape import _escape
+    from gwac.online.route import Route
+
+    d = _escape(ctx, 0.0, Route([pos, (5.0, 9.5)]), _known(scn), 0)
+    assert d is not None and d.kind == "evade"
+    _check_way(scn, ctx, ctx._escape_way, pos, 4)  # the quarter-period way it drives
+    assert ctx._escape_way[-1, 2] > 6.5

@@ -11,7 +11,8 @@ obstacle's predicted shape (its convex hull) and stays clear of the enlarged sta
 and in the world for the whole search (:data:`ESCAPE_HORIZON`, rounded up to whole sensing
 periods).
 
-* Time runs in steps of one sensing period ``dt`` (at most :data:`MAX_STEPS`). The grid's
+* Time runs in steps ``dt`` of one sensing period, or a fraction of one (``substeps``; at
+  most :data:`MAX_STEPS` steps). The grid's
   cell is half a step (``max_speed * dt / 2``); in each step the robot moves straight from a
   cell centre to one of its 8 neighbours or to the centre two cells away along an axis (at
   most ``max_speed``; the first step, from where it really is, to any centre within a step).
@@ -37,6 +38,10 @@ clearance beyond the margin (:data:`ESCAPE_SPARE`: predictions are a period old 
 change), then the bare margin. When both fail it keeps to the rest of the last way found,
 if the robot is on it and it still keeps the margin from the current predictions (a search
 from a place on that way can fail where the way does not: its horizon reaches further).
+Without that, it searches a third time with the bare margin in quarter periods
+(:data:`ESCAPE_FINE_SUBSTEPS`): the allowance for what happens between two checks shrinks
+with the step (at 5 m/s and a 0.1 s period, from 0.25 m plus the obstacles' share to a
+quarter of that), and narrower ways count.
 """
 
 from __future__ import annotations
@@ -54,7 +59,8 @@ from .decision import Decision, _pt
 from .kinds import DecisionKind, EventKind
 from .route import Route, Sensed
 
-__all__ = ["ESCAPE_HORIZON", "ESCAPE_MAX_NEAR", "ESCAPE_SPARE", "escape_path"]
+__all__ = ["ESCAPE_FINE_SUBSTEPS", "ESCAPE_HORIZON", "ESCAPE_MAX_NEAR", "ESCAPE_SPARE",
+           "escape_path"]
 
 #: seconds a way out found by :func:`escape_path` keeps the margin for
 ESCAPE_HORIZON = 2.0
@@ -70,6 +76,9 @@ ESCAPE_SPARE = 1.0
 #: search's cost grows with the obstacles near it, and crowds are for the steering
 #: (``planner.dynamic.crowd``)
 ESCAPE_MAX_NEAR = 12
+#: time steps per sensing period of the third search, run when the first two and the last
+#: way fail (fewer when :data:`MAX_STEPS` would otherwise cut its horizon; none below 2)
+ESCAPE_FINE_SUBSTEPS = 4
 
 _HULLS: dict = {}
 _STENCILS: dict = {}
@@ -82,7 +91,7 @@ def _statics(ctx: DynamicContext) -> list[np.ndarray]:
 
 def escape_path(ctx: DynamicContext, t0: float, pos, known: list[Sensed],
                 horizon: float = ESCAPE_HORIZON, target=None,
-                extra: float = 0.0) -> np.ndarray | None:
+                extra: float = 0.0, substeps: int = 1) -> np.ndarray | None:
     """A way that keeps the margin of every predicted obstacle for ``horizon`` seconds.
 
     Parameters
@@ -104,12 +113,14 @@ def escape_path(ctx: DynamicContext, t0: float, pos, known: list[Sensed],
     extra : float, optional
         Metres of clearance to keep beyond the margin (default 0; the margin's role above is
         then played by ``margin + extra``).
+    substeps : int, optional
+        Time steps per sensing period (default 1): ``dt`` above is ``period / substeps``.
 
     Returns
     -------
     numpy.ndarray, shape (k + 1, 3), or None
-        Rows ``[t, x, y]`` every sensing period from ``(t0, pos)`` to ``t0 + horizon``
-        rounded up to whole periods (at most :data:`MAX_STEPS` of them; straight moves
+        Rows ``[t, x, y]`` every step ``dt`` from ``(t0, pos)`` to ``t0 + horizon``
+        rounded up to whole steps (at most :data:`MAX_STEPS` of them; straight moves
         between the rows, each at most ``max_speed`` fast), or None when the
         search finds no way (or the robot is already within ``margin + extra - tol / 2`` of an
         obstacle, from where it certifies none).
@@ -130,7 +141,7 @@ def escape_path(ctx: DynamicContext, t0: float, pos, known: list[Sensed],
     ([0.0, 5.0, 5.0], True)
     """
     pos = np.asarray(pos, dtype=float)
-    dt = ctx.period
+    dt = ctx.period / substeps
     steps = max(2, int(math.ceil(horizon / dt - 1e-9)))
     vmax = ctx.max_speed
     step = vmax * dt
@@ -384,6 +395,10 @@ def _escape(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
         way = escape_path(ctx, t0, pos, known, target=nxt)
         if way is None:
             way = _still_clear(ctx, ctx._escape_way, t0, pos, known)
+        # finer steps: a smaller Lipschitz allowance between the checks, finer cells
+        sub = min(ESCAPE_FINE_SUBSTEPS, int(MAX_STEPS * ctx.period / ESCAPE_HORIZON + 1e-9))
+        if way is None and sub >= 2:
+            way = escape_path(ctx, t0, pos, known, target=nxt, substeps=sub)
     ctx._escape_way = way
     if way is None:
         return None
