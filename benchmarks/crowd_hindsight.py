@@ -50,8 +50,15 @@ are larger and its robots faster, so a coarser cell keeps the grids small)::
     .venv/bin/python benchmarks/crowd_hindsight.py env.json --env --cell 0.05 --back 4
 
 It re-runs each run with avoidable violations (its scene rebuilt by ``benchmarks/crowds.py``
-from the row, with ``--crowd``'s threshold) and stops if a run's violations are not the
-row's: it must use the same source tree and settings as the rows.
+from the row, with ``--crowd``'s threshold; with ``--env`` generated as ``gwac generate --like
+KIND --seed S``) and stops if a run's violations are not the row's: it must use the same
+source tree and settings as the rows.
+
+The conservative grid robot moves at most ``max_speed * --dt-strict`` per step, and a move
+of exactly that (two cells along an axis) is not taken: with cells coarser than a quarter of
+that it can hardly move off a wall (with ``--env``), and more violations stay "escapable only
+from an earlier decision" or undecided than a finer grid gives (certain escapes stay
+certain).
 """
 
 from __future__ import annotations
@@ -409,7 +416,8 @@ def summary(out: list[dict], st: dict) -> None:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("rows", help="rows JSON written by benchmarks/crowds.py --json (with "
+    ap.add_argument("rows", help="rows JSON written by benchmarks/crowds.py --json (with --env: "
+                    "by benchmarks/env_scan.py --json; with "
                     "--report: a JSON written by this script's --json)")
     ap.add_argument("--report", action="store_true",
                     help="print the table of a --json file of this script again")
@@ -458,7 +466,12 @@ def main(argv=None) -> int:
             from gwac.maps.generate import generate_scene
             from gwac.online.context import prepare
 
-            scn = generate_scene(r["family"], seed=r["seed"])
+            try:
+                scn = generate_scene(r["family"], seed=r["seed"])
+            except Exception as exc:  # noqa: BLE001  (one line, not a traceback)
+                print(f"crowd_hindsight: {a.rows}: {r['name']}: not an env1/env2 run ({exc})",
+                      file=sys.stderr)
+                return 2
             walls = prepare(scn).polygons
         else:
             spec = {k: r.get(k) for k in ("family", "crowd", "seed", "t0", "direction",

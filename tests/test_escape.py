@@ -1,6 +1,7 @@
 """The space-time way out (gwac.online.escape): every way it returns passes the exact audit."""
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
@@ -57,7 +58,7 @@ TRIANGLE = [[0.01, 0.0], [-0.005, 0.008], [-0.005, -0.008]]
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.tuples(coords, coords), st.lists(closing, min_size=1, max_size=7), st.booleans(),
-       st.sampled_from([1, 2, 4]))
+       st.sampled_from([1, 2, 3, 4]))
 def test_every_way_out_keeps_the_margin_by_the_exact_audit(pos, people, wall, sub):
     statics = [[[7.0, 2.0], [8.0, 2.0], [8.0, 10.0], [7.0, 10.0]]] if wall else []
     assume(not (wall and 6.4 <= pos[0] <= 8.6 and 1.4 <= pos[1] <= 10.6))
@@ -72,7 +73,7 @@ def test_every_way_out_keeps_the_margin_by_the_exact_audit(pos, people, wall, su
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.floats(0.0, 2 * np.pi), st.floats(0.05, 0.6), st.floats(0.5, 2.0),
-       st.sampled_from([0.1, 0.5, 0.99]), st.sampled_from([1, 4]))
+       st.sampled_from([0.1, 0.5, 0.99]), st.sampled_from([1, 3, 4]))
 def test_ways_round_a_static_corner_stay_out_of_the_enlarged_obstacle(a, gap, speed, period,
                                                                       sub):
     # the robot just off a corner of a square (enlarged by 0.5), a person coming at it from
@@ -90,7 +91,8 @@ def test_ways_round_a_static_corner_stay_out_of_the_enlarged_obstacle(a, gap, sp
 
 @settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.sampled_from([0.25, 0.5, 0.99]), st.floats(0.2, 2.0), st.floats(-0.3, 0.3),
-       st.floats(0.5, 4.0), st.floats(0.5, 3.0), st.floats(-0.4, 0.4), st.sampled_from([1, 2, 4]))
+       st.floats(0.5, 4.0), st.floats(0.5, 3.0), st.floats(-0.4, 0.4),
+       st.sampled_from([1, 2, 3, 4]))
 def test_long_steps_and_fast_small_people_keep_the_margin(period, vmax, dy, speed, d, e, sub):
     # a small person passing fast within a step of the robot: the bound between the steps
     # (and at the end of the first) is what keeps the margin here
@@ -136,6 +138,31 @@ def test_nothing_around_means_a_way_that_stays_near():
     way = escape_path(ctx, 0.0, (6.0, 6.0), _known(scn), target=(6.0, 6.0))
     assert way is not None and np.hypot(*(way[:, 1:] - 6.0).T).max() < 5.0
     _check_way(scn, ctx, way, (6.0, 6.0))
+
+
+@pytest.mark.parametrize("period", [0.3, 1.5, 4.0])
+def test_a_way_in_substeps_covers_two_sensing_periods(period):
+    # the robot drives a way's first period and decides again at the next: even where the
+    # horizon is shorter than two long periods, a way in quarter periods reaches that far
+    scn = _scene((6.0, 6.0), [((1.0, 1.0), (0.3, 0.0))], [], period=period, max_speed=0.5)
+    ctx = DynamicContext.from_problem(scn)
+    way = escape_path(ctx, 0.0, (6.0, 6.0), _known(scn), substeps=4)
+    assert way is not None and way[-1, 0] >= max(2.0, 2 * period) - 1e-9
+    _check_way(scn, ctx, way, (6.0, 6.0), 4)
+
+
+def test_no_finer_search_whose_stencils_would_not_fit_its_grid():
+    # a slow robot (cells of 0.0375 m at quarter periods) beside a 30 m bar: the stencil
+    # would be ~1600 cells across, wider than the grid (325): no third search
+    from gwac.online.escape import _stencils_fit
+
+    bar = [[-15.0, -0.1], [15.0, -0.1], [15.0, 0.1], [-15.0, 0.1]]
+    scn = _scene((6.0, 6.0), [((6.0, 3.0), (0.0, 1.0))], [], max_speed=0.3, shape=bar,
+                 world=(0, 0, 40, 40), goal=(39.0, 39.0))
+    ctx = DynamicContext.from_problem(scn)
+    assert not _stencils_fit(ctx, _known(scn), 4)
+    small = _scene((6.0, 6.0), [((6.0, 3.0), (0.0, 1.0))], [], max_speed=5.0)
+    assert _stencils_fit(DynamicContext.from_problem(small), _known(small), 4)
 
 
 def test_a_robot_already_inside_a_margin_gets_no_way():

@@ -8,8 +8,8 @@ sliding along it while they pass (env1 seed 1692 of the 10 000-run experiment). 
 searches such ways on a grid in space and time, against the same constant-velocity
 prediction, and is *conservative*: a way it returns keeps the margin from every sensed
 obstacle's predicted shape (its convex hull) and stays clear of the enlarged static obstacles
-and in the world for the whole search (:data:`ESCAPE_HORIZON`, rounded up to whole sensing
-periods).
+and in the world for the whole search (:data:`ESCAPE_HORIZON`, rounded up to whole steps,
+and at least two sensing periods).
 
 * Time runs in steps ``dt`` of one sensing period, or a fraction of one (``substeps``; at
   most :data:`MAX_STEPS` steps). The grid's
@@ -39,7 +39,8 @@ change), then the bare margin. When both fail it keeps to the rest of the last w
 if the robot is on it and it still keeps the margin from the current predictions (a search
 from a place on that way can fail where the way does not: its horizon reaches further).
 Without that, it searches a third time with the bare margin in quarter periods
-(:data:`ESCAPE_FINE_SUBSTEPS`): the allowance for what happens between two checks shrinks
+(:data:`ESCAPE_FINE_SUBSTEPS`; not when its stencils would be wider than its grid, as for a
+slow robot among long obstacles): the allowance for what happens between two checks shrinks
 with the step (at 5 m/s and a 0.1 s period, from 0.25 m plus the obstacles' share to a
 quarter of that), and narrower ways count.
 """
@@ -77,7 +78,8 @@ ESCAPE_SPARE = 1.0
 #: (``planner.dynamic.crowd``)
 ESCAPE_MAX_NEAR = 12
 #: time steps per sensing period of the third search, run when the first two and the last
-#: way fail (fewer when :data:`MAX_STEPS` would otherwise cut its horizon; none below 2)
+#: way fail (fewer when :data:`MAX_STEPS` would otherwise cut its horizon: 2 or 3 for periods
+#: of 0.05-0.099 s; none below 0.05 s, or when its stencils would be wider than its grid)
 ESCAPE_FINE_SUBSTEPS = 4
 
 _HULLS: dict = {}
@@ -106,7 +108,8 @@ def escape_path(ctx: DynamicContext, t0: float, pos, known: list[Sensed],
     known : list of Sensed
         The sensed obstacles (constant-velocity predictions from ``t0``).
     horizon : float, optional
-        Seconds (default :data:`ESCAPE_HORIZON`; rounded up to whole sensing periods).
+        Seconds (default :data:`ESCAPE_HORIZON`; rounded up to whole steps, and at least two
+        sensing periods, the one the robot drives and the next).
     target : array_like, shape (2,), optional
         Of the cells deepest inside those still reachable at the horizon (the farthest from
         being caught), the way to the one nearest this point (default ``pos``) is returned.
@@ -142,7 +145,7 @@ def escape_path(ctx: DynamicContext, t0: float, pos, known: list[Sensed],
     """
     pos = np.asarray(pos, dtype=float)
     dt = ctx.period / substeps
-    steps = max(2, int(math.ceil(horizon / dt - 1e-9)))
+    steps = max(2 * substeps, int(math.ceil(horizon / dt - 1e-9)))
     vmax = ctx.max_speed
     step = vmax * dt
     if not step > 0.0:
@@ -372,6 +375,17 @@ def _still_clear(ctx: DynamicContext, way, t0: float, pos, known: list[Sensed]):
     return rest
 
 
+def _stencils_fit(ctx: DynamicContext, known: list[Sensed], substeps: int) -> bool:
+    """Whether a search in ``substeps`` steps per period has stencils no wider than its grid
+    (``4 * MAX_STEPS + 5`` cells): a slow robot's cells are small, and a long obstacle's
+    stencil in them would cost more memory and time than a decision may."""
+    cell = 0.5 * ctx.max_speed * ctx.period / substeps
+    v_ob = max((b.speed for b in known), default=0.0)
+    need = ctx.margin + ctx.tol + 0.5 * (ctx.max_speed + v_ob) * ctx.period / substeps
+    widest = max((_radius(b.shape) for b in known), default=0.0) + need
+    return cell > 0.0 and 2.0 * widest / cell <= 4 * MAX_STEPS + 5
+
+
 def _escape(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
             j: int | None) -> Decision | None:
     """The ``evade`` decision that drives the first sensing period of a way out (towards the
@@ -397,7 +411,7 @@ def _escape(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
             way = _still_clear(ctx, ctx._escape_way, t0, pos, known)
         # finer steps: a smaller Lipschitz allowance between the checks, finer cells
         sub = min(ESCAPE_FINE_SUBSTEPS, int(MAX_STEPS * ctx.period / ESCAPE_HORIZON + 1e-9))
-        if way is None and sub >= 2:
+        if way is None and sub >= 2 and _stencils_fit(ctx, known, sub):
             way = escape_path(ctx, t0, pos, known, target=nxt, substeps=sub)
     ctx._escape_way = way
     if way is None:
