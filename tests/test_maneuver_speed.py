@@ -341,3 +341,19 @@ def test_head_segments_are_the_routes(seed, n_rest, near):
     for g, e, rest in zip(got, ends, rests, strict=True):
         ref = Route(man._head(pos, e, rest, man._EVADE_REACH)).segments()
         assert all(a.shape == b.shape and np.array_equal(a, b) for a, b in zip(g, ref, strict=True))
+
+
+def test_standing_obstacles_that_hold_the_robot_are_not_walls_of_its_detours():
+    # two people standing still: one 0.5 m from the robot, whose forbidden shape (enlarged
+    # by the margin) holds it, one far off. Only the far one becomes an obstacle of the
+    # local graphs (a robot inside a wall has no way out)
+    ctx = _ctx()
+    pos = np.array([7.0, 7.0])
+    near = Sensed(0, 0.0, pos + [0.5, 0.0], np.zeros(2), _hexagon())
+    far = Sensed(1, 0.0, np.array([11.0, 11.0]), np.zeros(2), _hexagon())
+    mover = Sensed(2, 0.0, np.array([3.0, 7.0]), np.array([1.0, 0.0]), _hexagon())
+    known = [near, far, mover]
+    fm = forbidden_map(ctx, Route([pos, [14.7, 8.0]]), known, 0.0,
+                       _in_slack_ring(ctx, pos, known, 0.0))
+    assert man._holding(pos, [fm.hull(0) + near.q], ctx.tol)[0]  # the near one holds it
+    assert [k for k, *_ in man._standing(ctx, 0.0, pos, known, fm)] == [1]
