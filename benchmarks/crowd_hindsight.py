@@ -90,6 +90,27 @@ def _convex(poly: np.ndarray) -> bool:
     return bool((cross >= -1e-12).all() or (cross <= 1e-12).all())
 
 
+def _dist_any(P: np.ndarray, poly: np.ndarray) -> np.ndarray:
+    """Distances of the points ``P`` from the polygon ``poly`` (0 inside; any polygon)."""
+    import shapely
+
+    return shapely.distance(shapely.points(P), shapely.Polygon(poly))
+
+
+def _clear_near(world, X, Y, polys, need: float, dist) -> None:
+    """Clear the cells of ``world`` whose centre is nearer than ``need`` to one of ``polys``
+    (``dist(points, poly)``), testing only the centres within ``need`` of its bounding box."""
+    if not polys:
+        return
+    pts = np.column_stack([X.ravel(), Y.ravel()])
+    for poly in polys:
+        lo, hi = poly.min(axis=0) - need, poly.max(axis=0) + need
+        sel = np.flatnonzero((pts[:, 0] >= lo[0]) & (pts[:, 0] <= hi[0]) &
+                             (pts[:, 1] >= lo[1]) & (pts[:, 1] <= hi[1]))
+        if len(sel):
+            world.ravel()[sel[dist(pts[sel], poly) < need]] = False
+
+
 class Hindsight:
     """The grid checks of one scene (see the module's docstring).
 
@@ -179,15 +200,12 @@ class Hindsight:
                 return T0  # in a margin already: no certain escape from here
         x0, y0, x1, y1 = self.scn.world
         world = (X >= x0 - pad) & (X <= x1 + pad) & (Y >= y0 - pad) & (Y <= y1 + pad)
-        pts = np.column_stack([X.ravel(), Y.ravel()]) if self.statics else None
-        for poly in self.statics:  # static obstacles do not move: once
-            lo, hi = poly.min(axis=0) - need, poly.max(axis=0) + need
-            sel = np.flatnonzero((pts[:, 0] >= lo[0]) & (pts[:, 0] <= hi[0]) &
-                                 (pts[:, 1] >= lo[1]) & (pts[:, 1] <= hi[1]))
-            if len(sel):
-                world.ravel()[sel[_dist_to_convex(pts[sel], poly) < need]] = False
+        # static obstacles do not move: once
+        _clear_near(world, X, Y, self.statics, need, _dist_to_convex)
         if self.walls and not liberal:
-            self._wall_cells(world, X, Y, self.tol + 0.5 * self.vmax * dt)
+            # a straight move between two centres this far out of the walls (at most
+            # ``2 (need - tol)`` apart) stays ``tol`` outside them
+            _clear_near(world, X, Y, self.walls, self.tol + 0.5 * self.vmax * dt, _dist_any)
         reach = np.zeros_like(world)
         reach[n, n] = True
         people = list(range(len(self.tracks)))
@@ -240,21 +258,6 @@ class Hindsight:
             rows.append([times[k], X[cur], Y[cur]])
         rows[-1][1:] = [float(pos0[0]), float(pos0[1])]  # the start, exactly
         return np.array(rows[::-1], dtype=float)
-
-    def _wall_cells(self, world, X, Y, need) -> None:
-        """Clear the cells of ``world`` whose centre is inside a wall or nearer than ``need``
-        to one (shapely distances: a wall need not be convex). Moving straight between two
-        such centres, at most ``2 (need - tol)`` apart, the robot stays ``tol`` outside."""
-        import shapely
-
-        pts = np.column_stack([X.ravel(), Y.ravel()])
-        for poly in self.walls:
-            lo, hi = poly.min(axis=0) - need, poly.max(axis=0) + need
-            sel = np.flatnonzero((pts[:, 0] >= lo[0]) & (pts[:, 0] <= hi[0]) &
-                                 (pts[:, 1] >= lo[1]) & (pts[:, 1] <= hi[1]))
-            if len(sel):
-                d = shapely.distance(shapely.points(pts[sel]), shapely.Polygon(poly))
-                world.ravel()[sel[d < need]] = False
 
     def _may_hold(self, reach, X, Y, tr, rad) -> bool:
         """Whether a person appearing (``tr.appear``) may have a cell of ``reach`` (a superset

@@ -122,8 +122,9 @@ def _decide_without_caches(ctx, t0, route, known, monkeypatch):
     first)."""
     standing, of = man._standing, man._FixedPairs.of.__func__
 
-    def fresh_standing(ctx, t0, pos, known, fm):
+    def fresh_standing(ctx, t0, pos, known, fm):  # (each _maneuver asks for it first)
         fm.scratch.pop("standing", None)
+        fm.scratch.pop("failed", None)
         return standing(ctx, t0, pos, known, fm)
 
     def fresh_of(cls, ctx, pos, route, others, shapes, radius, fm):
@@ -131,7 +132,6 @@ def _decide_without_caches(ctx, t0, route, known, monkeypatch):
         return of(cls, ctx, pos, route, others, shapes, radius, fm)
 
     with monkeypatch.context() as m:
-        m.setattr(man, "_failed_detours", lambda fm, t0, pos: set())
         m.setattr(man, "_standing", fresh_standing)
         m.setattr(man._FixedPairs, "of", classmethod(fresh_of))
         return decide(ctx, t0, route, known)

@@ -64,7 +64,9 @@ def _maneuver(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
         if k != kh and (math.dist(c, pos) <= reach or math.dist(c, here) <= reach):
             others.append(poly)
     pairs = None
-    failed = _failed_detours(fm, t0, pos)
+    # the detours (path and rejoin vertex, as bytes) that failed their check in this
+    # decision's maneuvers so far
+    failed = fm.scratch.setdefault("failed", set())
     for shape, holds in zip(shapes, _holding(pos, shapes, ctx.tol), strict=True):
         if holds:
             continue
@@ -97,29 +99,17 @@ def _maneuver(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
     return None
 
 
-def _failed_detours(fm: ForbiddenMap, t0: float, pos: np.ndarray) -> set[tuple[bytes, bytes]]:
-    """The detours (path and rejoin vertex, as bytes) that failed their check in this
-    decision's :func:`_maneuver` calls so far (kept on ``fm``)."""
-    key = (t0, pos[0], pos[1])
-    got = fm.scratch.get("failed")
-    if got is None or got[0] != key:
-        got = (key, set())
-        fm.scratch["failed"] = got
-    return got[1]
-
-
 def _standing(ctx: DynamicContext, t0: float, pos: np.ndarray, known: list[Sensed],
               fm: ForbiddenMap) -> list[tuple[int, np.ndarray, tuple[float, float], float]]:
     """The obstacles standing still that do not hold the robot at ``pos``, as ``(k, polygon,
     centre, extent)``: position in ``known``, forbidden shape where it stands (``fm.hull``),
     its vertices' mean and their greatest distance from it.
 
-    The same for every :func:`_maneuver` of one decision (one ``fm``), so it is kept on
-    ``fm``."""
-    key = (t0, pos[0], pos[1])
+    The same for every :func:`_maneuver` of one decision (one ``fm``, for the robot at
+    ``pos`` at ``t0``), so it is kept on ``fm``."""
     got = fm.scratch.get("standing")
-    if got is not None and got[0] == key:
-        return got[1]
+    if got is not None:
+        return got
     ks = [k for k, b in enumerate(known) if b.stopped]
     polys = [fm.hull(k) + known[k].position(t0) for k in ks]
     out = []
@@ -128,7 +118,7 @@ def _standing(ctx: DynamicContext, t0: float, pos: np.ndarray, known: list[Sense
             c = poly.mean(axis=0)
             out.append((k, poly, (float(c[0]), float(c[1])),
                         float(np.max(np.hypot(*(poly - c).T)))))
-    fm.scratch["standing"] = (key, out)
+    fm.scratch["standing"] = out
     return out
 
 
@@ -149,20 +139,21 @@ class _FixedPairs:
     def of(cls, ctx: DynamicContext, pos: np.ndarray, route: Route, others: list[np.ndarray],
            shapes: list[np.ndarray], radius: float, fm: ForbiddenMap) -> _FixedPairs:
         """The tests for these graphs: those of an earlier :func:`_maneuver` of the same
-        decision (kept on ``fm``) when its graphs had the same other obstacles (the same
-        arrays), route and static nodes, else new ones."""
+        decision (kept on ``fm``, whose route and robot position they share) when its
+        graphs had the same other obstacles (the same arrays) and static nodes, else new
+        ones."""
         sn = ctx.static_nodes
         close = np.zeros(len(sn), dtype=bool)
         if len(sn):
             close |= np.hypot(*(sn - pos).T) <= radius
             for shape in shapes:
                 close |= np.hypot(*(sn - shape.mean(axis=0)).T) <= radius
-        key = (id(route), pos[0], pos[1], tuple(map(id, others)), close.tobytes())
+        key = (tuple(map(id, others)), close.tobytes())
         got = fm.scratch.get("pairs")
         if got is not None and got[0] == key:
             return got[1]
         pairs = cls(ctx, pos, route, others, close)
-        fm.scratch["pairs"] = (key, pairs, route, others)  # no id of the key is reused while kept
+        fm.scratch["pairs"] = (key, pairs, others)  # no id of the key is reused while kept
         return pairs
 
     def __init__(self, ctx: DynamicContext, pos: np.ndarray, route: Route,

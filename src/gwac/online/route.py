@@ -85,6 +85,7 @@ class Route:
         self.seg_len = seg
         self.length = float(self.S[-1])
         self.rejoin = None if rejoin is None else np.asarray(rejoin, dtype=float)
+        self._segments: tuple[np.ndarray, ...] | None = None  # made by segments()
 
     def point_at(self, s) -> np.ndarray:
         """Point(s) at arc length ``s`` (clamped to the route).
@@ -130,7 +131,7 @@ class Route:
     def segments(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Start points, unit directions, arc offsets and lengths of the segments (made on
         the first call; a route does not change)."""
-        got = self.__dict__.get("_segments")
+        got = self._segments
         if got is None:
             A = self.points[:-1]
             L = self.seg_len
