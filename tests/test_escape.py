@@ -227,6 +227,9 @@ def test_in_a_crowd_the_last_resort_is_the_fan_alone():
         ctx = DynamicContext.from_problem(scn)
         d = _escape(ctx, 0.0, route, _known(scn), 0)
         assert (d is not None) is searched
+        # without the gate (the crowd steering's evade) it searches among any number
+        d = _escape(ctx, 0.0, route, _known(scn), 0, gate=False)
+        assert d is not None and d.kind.value == "evade"
 
 
 def test_quarter_period_steps_find_the_narrow_way_that_period_steps_miss():
@@ -261,3 +264,91 @@ def test_quarter_period_steps_find_the_narrow_way_that_period_steps_miss():
     assert d is not None and d.kind == "evade"
     _check_way(scn, ctx, ctx._escape_way, pos, 4)  # the quarter-period way it drives
     assert ctx._escape_way[-1, 2] > 6.5
+
+
+def _reach_reference(first, free, steps, w, j0, j1, i0, i1, stencils, which, centres):
+    """The search's reachable sets the plain way (scipy's binary dilation of each set within
+    its window, the free mask, the stencils cleared by ``clear_stencils``), as gwac 0.9.2
+    computed them."""
+    from scipy import ndimage
+
+    from gwac.online._kernels import clear_stencils
+
+    offs = np.arange(-w, w + 1)
+    disk = np.hypot(*np.meshgrid(offs, offs)) <= w * (1 + 1e-12)
+    size = first.shape[0]
+    sets = [first]
+    for k in range(2, steps + 1):
+        j0, j1 = max(0, j0 - w), min(size, j1 + w)
+        i0, i1 = max(0, i0 - w), min(size, i1 + w)
+        reach = np.zeros_like(first)
+        reach[j0:j1, i0:i1] = ndimage.binary_dilation(sets[-1][j0:j1, i0:i1], structure=disk)
+        reach &= free
+        cj, ci = centres(k)
+        clear_stencils(reach, j0, j1, i0, i1, stencils, which, cj, ci)
+        if not reach.any():
+            return sets, k - 1
+        sets.append(reach)
+    return sets, steps
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.integers(20, 150), st.integers(1, 3), st.integers(2, 12), st.floats(0.0, 0.4),
+       st.integers(0, 6), st.integers(0, 2**32 - 1))
+def test_the_compiled_reachable_sets_are_the_plain_dilation_cell_for_cell(size, w, steps,
+                                                                         density, people,
+                                                                         seed):
+    from gwac.online._kernels import reach_sets
+    from gwac.online.escape import _Cells, _pack
+
+    rng = np.random.default_rng(seed)
+    free = rng.random((size, size)) >= density
+    c = size // 2
+    j0, j1 = max(0, c - w), min(size, c + w + 1)
+    first = np.zeros((size, size), dtype=bool)
+    first[j0:j1, j0:j1] = rng.random((j1 - j0, j1 - j0)) < 0.7
+    first[c, c] = True
+    m = int(rng.integers(1, 12))
+    stencils = rng.random((2, 2 * m + 1, 2 * m + 1)) < 0.6
+    which = rng.integers(0, 2, size=people).astype(np.int64)
+    Q0 = rng.uniform(-5.0, size + 5.0, size=(people, 2))
+    Vo = rng.uniform(-3.0, 3.0, size=(people, 2))
+    t0, dt, cell = 0.3, 0.1, 1.0
+
+    def centres(k):
+        Q = Q0 + Vo * ((t0 + k * dt) - t0)
+        return np.rint(Q[:, 1] / cell).astype(np.int64), np.rint(Q[:, 0] / cell).astype(np.int64)
+
+    ref, n_ref = _reach_reference(first, free, steps, w, j0, j1, j0, j1, stencils, which,
+                                  centres)
+    offs = np.arange(-w, w + 1)
+    disk = np.hypot(*np.meshgrid(offs, offs)) <= w * (1 + 1e-12)
+    reach_of = np.array([np.max(np.flatnonzero(r)) - w if r.any() else -1 for r in disk])
+    lower = np.arange(size)[None, :] < np.arange(size + 1)[:, None]
+    sets, n = reach_sets(_pack(first), _pack(free), _pack(lower), steps, w, reach_of,
+                         j0, j1, j0, j1, _pack(stencils), which, Q0, Vo, t0, dt, 0.0, 0.0, cell)
+    assert n == n_ref
+    cells = _Cells(sets, size)
+    for s in range(n):
+        np.testing.assert_array_equal(cells.window(s, 0, size, 0, size), ref[s])
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.floats(0.05, 1.0))
+def test_the_obstacles_left_out_of_the_exact_check_keep_more_than_it_asks(seed, keep):
+    from gwac.online.escape import _hull, _move_gaps, _within
+
+    rng = np.random.default_rng(seed)
+    known = [Sensed(index=i, t=float(rng.uniform(-0.5, 0.0)), q=rng.uniform(-4, 4, 2),
+                    v=rng.uniform(-2, 2, 2), shape=np.asarray(HEXAGON) * rng.uniform(0.3, 2))
+             for i in range(12)]
+    t = np.sort(rng.uniform(0.0, 2.0, 6))
+    way = np.column_stack([t, np.cumsum(rng.uniform(-0.3, 0.3, (6, 2)), axis=0)])
+    A, B = way[:-1], way[1:]
+    kept = {b.index for b in _within(known, A, B, keep)}
+    for b in known:
+        gaps = _move_gaps(b, _hull(b.shape), A[:, 1:], A[:, 0], B[:, 1:], B[:, 0])
+        if b.index not in kept:
+            assert gaps.min() > keep
+        if gaps.min() < keep:
+            assert b.index in kept

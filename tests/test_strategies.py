@@ -312,3 +312,71 @@ def test_the_steering_evade_looks_near_first():
                 {"evade": "clearance", "evade_near": float("nan")}):
         with pytest.raises(OptionError, match="evade_near"):
             VOStrategy(ctx, **bad)
+
+
+def _benchmark_scene(seed: int, name: str):
+    """A scene of the crowd benchmark (benchmarks/crowds.py, ``--runs 48 --seed SEED``)."""
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).parents[1] / "benchmarks"))
+    import crowds
+
+    spec = next(s for s in crowds.scene_specs(48, seed) if s["name"] == name)
+    return crowds.make_scene(spec)
+
+
+class _Recorder:
+    """The ``gwac`` strategy, recording each decision with what it was made from."""
+
+    name = "gwac"
+
+    def __init__(self, inner: GwacStrategy):
+        self.inner, self.log = inner, []
+
+    def decide(self, t, route, known):
+        d = self.inner.decide(t, route, known)
+        self.log.append((t, list(known), d, self.inner._escaping))
+        return d
+
+
+def test_the_steering_escape_is_an_option():
+    from gwac.online.strategy import STEER_ESCAPE
+
+    ctx = gwac.online.DynamicContext.from_problem(_crowd_scene(crowd=3))
+    assert STEER_ESCAPE is True and GwacStrategy(ctx).escape is True
+    assert GwacStrategy(ctx, escape=False).escape is False
+
+
+@pytest.mark.parametrize("seed,name", [(1, "groups-s1-c3-t34-along"),
+                                       (2, "groups-s2-c7-t46-across")])
+def test_the_steering_evade_drives_a_way_out_where_the_fan_went_into_margins(seed, name):
+    from gwac.geometry.convex import convex_hull, distance_to_convex
+
+    scn = _benchmark_scene(seed, name)
+    runs, logs = {}, {}
+    for escape in (True, False):
+        rec = _Recorder(GwacStrategy(gwac.online.DynamicContext.from_problem(scn),
+                                     escape=escape))
+        runs[escape], logs[escape] = gwac.simulate(scn, strategy=rec), rec.log
+    # the fan of straight moves alone (gwac 0.9.2) went into people's margins here
+    assert runs[False].audit.avoidable
+    assert not any(esc for *_, esc in logs[False])
+    run = runs[True]
+    assert run.status is RunStatus.REACHED
+    assert np.allclose(run.trajectory[-1, 1:], scn.robot.goal)
+    assert not run.audit.avoidable, run.audit.avoidable
+    # the ways out: steering evades, each first period keeping every sensed obstacle's
+    # margin as predicted when it was decided
+    ways = [(t, known, d) for t, known, d, esc in logs[True] if esc]
+    assert ways
+    margin, tol = scn.margin, 1e-9 * max(scn.world[2] - scn.world[0], 1.0)
+    for t, known, d in ways:
+        assert d.kind is DecisionKind.EVADE and d.steering
+        taus = np.linspace(t, d.until, 11)
+        s = np.interp(taus, d.knots[:, 1], d.knots[:, 0])
+        pts = np.array([d.route.point_at(x) for x in s])
+        for ob in known:
+            hull = convex_hull(np.asarray(ob.shape, float))
+            gap = [distance_to_convex(p[None, :], hull + ob.position(tau))[0]
+                   for p, tau in zip(pts, taus, strict=True)]
+            assert min(gap) >= margin - tol, (t, ob.index, min(gap))

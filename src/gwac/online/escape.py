@@ -30,6 +30,12 @@ and at least two sensing periods).
   from every enlarged static polygon (then a straight step between two free centres stays
   out of them), and in the world.
 
+The steps after the first run in one compiled kernel (:func:`gwac.online._kernels.reach_sets`)
+on rows of bits, 64 cells a word: each step's set is the last one's grown by a move (row by
+row, each row widened by up to two cells), the free mask and the stencils cleared; the
+exact first step and the tests of the obstacles' distances skip the obstacles that a bound
+shows to be farther than the margin.
+
 Of the cells still reachable at the horizon the search heads for one deepest inside them
 (the farthest from being caught), the nearest of those to the route's next vertex, and traces
 the way back to the robot; the robot drives its first sensing period and decides again.
@@ -47,6 +53,7 @@ quarter of that), and narrower ways count.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -54,7 +61,7 @@ from scipy import ndimage
 
 from ..geometry.convex import convex_hull, distance_to_convex
 from ..geometry.predicates import segments_free
-from ._kernels import clear_stencils
+from ._kernels import clear_stencils, reach_sets
 from .context import DynamicContext
 from .decision import Decision, _pt
 from .kinds import DecisionKind, EventKind
@@ -206,7 +213,6 @@ def escape_path(ctx: DynamicContext, t0: float, pos, known: list[Sensed],
                            np.rint((Q[:, 0] - X[0, 0]) / cell).astype(np.int64))
 
     # the first step, from the robot's real place to the centres within one step, exactly
-    size = X.shape[0]
     j0 = i0 = n - w  # the window that holds all that is reachable (it grows by w a step)
     j1 = i1 = n + w + 1
     reach = np.hypot(X - pos[0], Y - pos[1]) <= step * (1 + 1e-12)
@@ -215,19 +221,52 @@ def escape_path(ctx: DynamicContext, t0: float, pos, known: list[Sensed],
     block(reach, t0 + dt, j0, j1, i0, i1)
     if not reach.any():
         return None
-    sets = [reach]
-    for k in range(2, steps + 1):
-        prev = sets[-1]
-        j0, j1 = max(0, j0 - w), min(size, j1 + w)
-        i0, i1 = max(0, i0 - w), min(size, i1 + w)
-        reach = np.zeros_like(prev)
-        reach[j0:j1, i0:i1] = ndimage.binary_dilation(prev[j0:j1, i0:i1], structure=disk)
-        reach &= free
-        block(reach, t0 + k * dt, j0, j1, i0, i1)
-        if not reach.any():
-            return None
-        sets.append(reach)
-    return _trace(sets, X, Y, pos, t0, dt, r_cells, pos if target is None else target)
+    # the steps after the first, compiled, on rows of bits (64 cells a word): each set the
+    # free cells within a move of the last one's, less the obstacles' stencils at the
+    # step's end. A move: dj rows, up to reach_of[dj + w] columns either way (the disk's)
+    reach_of = np.array([np.max(np.flatnonzero(row)) - w if row.any() else -1
+                         for row in disk], dtype=np.int64)
+    size = X.shape[0]
+    sets, done = reach_sets(_pack(reach), _pack(free), _columns_below(size), steps, w, reach_of,
+                            j0, j1, i0, i1, _pack(stack), which, np.ascontiguousarray(Q0), Vo,
+                            t0, dt, X[0, 0], Y[0, 0], cell)
+    if done < steps:
+        return None
+    return _trace(_Cells(sets, size), X, Y, pos, t0, dt, r_cells,
+                  pos if target is None else target)
+
+
+def _pack(cells: np.ndarray) -> np.ndarray:
+    """Boolean cells (..., n) as rows of 64-bit words (..., ceil(n / 64)): bit ``b % 64`` of
+    word ``b // 64`` is cell b."""
+    n = cells.shape[-1]
+    nw = (n + 63) // 64
+    pad = np.zeros((*cells.shape[:-1], 64 * nw), dtype=bool)
+    pad[..., :n] = cells
+    return np.ascontiguousarray(
+        np.packbits(pad, axis=-1, bitorder="little").view("<u8").astype(np.uint64))
+
+
+@functools.lru_cache(maxsize=16)
+def _columns_below(size: int) -> np.ndarray:
+    """Row c of the result: the columns below c of a grid ``size`` wide, packed."""
+    return _pack(np.arange(size)[None, :] < np.arange(size + 1)[:, None])
+
+
+class _Cells:
+    """The packed reachable sets of :func:`reach_sets`, read back as boolean windows."""
+
+    def __init__(self, sets: np.ndarray, size: int):
+        self.sets, self.size = sets, size
+
+    def __len__(self) -> int:
+        return len(self.sets)
+
+    def window(self, s: int, a0: int, a1: int, b0: int, b1: int) -> np.ndarray:
+        """Rows ``a0:a1``, columns ``b0:b1`` (clamped to the grid) of step ``s``'s set."""
+        a1, b1 = min(a1, self.size), min(b1, self.size)
+        rows = self.sets[s, a0:a1].astype("<u8").view(np.uint8)
+        return np.unpackbits(rows, axis=-1, bitorder="little")[:, b0:b1].astype(bool)
 
 
 def _geom(hull: np.ndarray):
@@ -258,20 +297,27 @@ def _stencil_stack(stencils: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
     return stack, which
 
 
-def _hull(shape) -> np.ndarray:
+def _hull_and_radius(shape) -> tuple[np.ndarray, float]:
+    """The convex hull of a shape and its largest distance from the reference point. Cached:
+    people share a few shapes."""
     shape = np.ascontiguousarray(shape, dtype=float)
     key = shape.tobytes()
-    h = _HULLS.get(key)
-    if h is None:
+    got = _HULLS.get(key)
+    if got is None:
         if len(_HULLS) > 4096:
             _HULLS.clear()
-        h = _HULLS[key] = convex_hull(shape)
-    return h
+        h = convex_hull(shape)
+        got = _HULLS[key] = (h, float(np.max(np.hypot(*h.T))))
+    return got
+
+
+def _hull(shape) -> np.ndarray:
+    return _hull_and_radius(shape)[0]
 
 
 def _radius(shape) -> float:
     """The largest distance of the shape from its reference point (that of its hull)."""
-    return float(np.max(np.hypot(*_hull(shape).T)))
+    return _hull_and_radius(shape)[1]
 
 
 def _stencil(shape, need: float, cell: float) -> np.ndarray:
@@ -318,7 +364,15 @@ def _first_step(ctx, reach, X, Y, pos, t0, t1, obs, hulls, keep) -> np.ndarray:
         return reach
     C = np.column_stack([X[js, iis], Y[js, iis]])
     ok = np.ones(len(C), dtype=bool)
+    # an obstacle farther than keep from the robot's reach in this step (its hull's radius,
+    # the robot's move to the farthest centre and its own move added) keeps every gap
+    # >= keep: only the others are measured (with a micrometre to spare over rounding)
+    move = float(np.max(np.hypot(*(C - pos).T)))
     for b, h in zip(obs, hulls, strict=True):
+        far = math.dist(b.position(t0), pos) - float(np.max(np.hypot(*h.T))) - move \
+            - b.speed * (t1 - t0)
+        if far > keep + 1e-6:
+            continue
         ok &= _move_gaps(b, h, pos, t0, C, t1) >= keep
     if ctx.static_packed.count:
         sel = np.flatnonzero(ok)
@@ -329,11 +383,20 @@ def _first_step(ctx, reach, X, Y, pos, t0, t1, obs, hulls, keep) -> np.ndarray:
     return out
 
 
-def _trace(sets, X, Y, pos, t0, dt, r_cells, target) -> np.ndarray:
+def _trace(sets: _Cells, X, Y, pos, t0, dt, r_cells, target) -> np.ndarray:
     """The way from ``pos`` to the cell reachable at the horizon nearest ``target``, traced
     back through the reachable sets of the steps (each predecessor the nearest in reach)."""
-    depth = ndimage.distance_transform_edt(sets[-1])
+    # the depth of the cells reachable at the horizon: their distance to the nearest other
+    # cell, computed over their bounding box grown by one cell (which holds a nearest one
+    # of each: clamp any other cell's coordinates to the grown box's)
+    last = sets.window(len(sets) - 1, 0, sets.size, 0, sets.size)
+    rows, cols = np.flatnonzero(last.any(axis=1)), np.flatnonzero(last.any(axis=0))
+    a0, b0 = rows[0] - 1, cols[0] - 1
+    box = np.zeros((rows[-1] - a0 + 2, cols[-1] - b0 + 2), dtype=bool)
+    box[1:-1, 1:-1] = last[a0 + 1:rows[-1] + 1, b0 + 1:cols[-1] + 1]
+    depth = ndimage.distance_transform_edt(box)
     js, iis = np.nonzero(depth >= depth.max() - 1e-9)
+    js, iis = js + a0, iis + b0
     end = np.column_stack([X[js, iis], Y[js, iis]])
     k = int(np.argmin(np.hypot(*(end - np.asarray(target, float)).T)))
     cur = (int(js[k]), int(iis[k]))
@@ -341,7 +404,7 @@ def _trace(sets, X, Y, pos, t0, dt, r_cells, target) -> np.ndarray:
     w = int(math.floor(r_cells))
     for s in range(len(sets) - 2, -1, -1):
         a0, b0 = max(0, cur[0] - w), max(0, cur[1] - w)
-        pj, pi = np.nonzero(sets[s][a0:cur[0] + w + 1, b0:cur[1] + w + 1])
+        pj, pi = np.nonzero(sets.window(s, a0, cur[0] + w + 1, b0, cur[1] + w + 1))
         pj, pi = pj + a0, pi + b0
         d = np.hypot(pj - cur[0], pi - cur[1])
         best = int(np.argmin(np.where(d <= r_cells * (1 + 1e-12), d, np.inf)))
@@ -365,14 +428,34 @@ def _still_clear(ctx: DynamicContext, way, t0: float, pos, known: list[Sensed]):
         return None
     rest = np.vstack([[t0, pos[0], pos[1]], way[way[:, 0] > t0 + 1e-6]])
     A, B = rest[:-1], rest[1:]
-    for b in known:
-        if np.any(_move_gaps(b, _hull(b.shape), A[:, 1:], A[:, 0], B[:, 1:], B[:, 0])
-                  < ctx.margin - 0.5 * ctx.tol):
+    keep = ctx.margin - 0.5 * ctx.tol
+    for b in _within(known, A, B, keep):
+        if np.any(_move_gaps(b, _hull(b.shape), A[:, 1:], A[:, 0], B[:, 1:], B[:, 0]) < keep):
             return None
     if ctx.static_packed.count and not np.all(segments_free(
             rest[:-1, 1:], rest[1:, 1:], ctx.static_packed, ctx.tol)):
         return None
     return rest
+
+
+def _within(known: list[Sensed], A: np.ndarray, B: np.ndarray, keep: float) -> list[Sensed]:
+    """The obstacles of ``known`` that may come within ``keep`` of the robot on the straight
+    pieces from ``A`` to ``B`` (rows ``[t, x, y]``): the others keep more than that from
+    every piece, by a bound (the distance of the piece relative to the reference point, less
+    the hull's radius) with a micrometre to spare over rounding."""
+    if not known:
+        return []
+    q = np.array([b.q for b in known], dtype=float)[:, None, :]      # (n, 1, 2)
+    v = np.array([b.v for b in known], dtype=float)[:, None, :]
+    ts = np.array([b.t for b in known], dtype=float)[:, None, None]
+    ra = A[None, :, 1:] - (q + v * (A[None, :, :1] - ts))             # (n, pieces, 2)
+    rb = B[None, :, 1:] - (q + v * (B[None, :, :1] - ts))
+    d = rb - ra
+    dd = np.einsum("npk,npk->np", d, d)
+    u = np.clip(-np.einsum("npk,npk->np", ra, d) / np.where(dd > 0.0, dd, 1.0), 0.0, 1.0)
+    gap = np.hypot(*np.moveaxis(ra + u[..., None] * d, -1, 0)).min(axis=1)
+    rad = np.array([_radius(b.shape) for b in known])
+    return [b for b, g, r in zip(known, gap, rad, strict=True) if g - r <= keep + 1e-6]
 
 
 def _stencils_fit(ctx: DynamicContext, known: list[Sensed], substeps: int) -> bool:
@@ -387,16 +470,19 @@ def _stencils_fit(ctx: DynamicContext, known: list[Sensed], substeps: int) -> bo
 
 
 def _escape(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
-            j: int | None) -> Decision | None:
+            j: int | None, gate: bool = True) -> Decision | None:
     """The ``evade`` decision that drives the first sensing period of a way out (towards the
     route's next vertex; see the module), or None when there is none.
 
     Its event's ``clearance`` is what the way keeps: the margin, plus the spare when the
-    first search found it."""
+    first search found it. With ``gate``, more than :data:`ESCAPE_MAX_NEAR` obstacles
+    within the search's reach give no search (None: the fan); without it, the search runs
+    among any number (the crowd steering's evade, :class:`gwac.online.strategy.GwacStrategy`).
+    """
     pos = route.points[0]
     nxt = route.points[1] if len(route.points) > 1 else pos
     v_ob = max((b.speed for b in known), default=0.0)
-    if len(known) > ESCAPE_MAX_NEAR:
+    if gate and len(known) > ESCAPE_MAX_NEAR:
         reach = ctx.margin + (ctx.max_speed + v_ob) * ESCAPE_HORIZON + ctx.period * ctx.max_speed
         q = np.array([b.position(t0) for b in known])
         rad = np.array([_radius(b.shape) for b in known])

@@ -35,11 +35,12 @@ from ..scenario.models import crowd_threshold
 from .context import DynamicContext
 from .decide import decide
 from .decision import Decision, _pt
+from .escape import _escape
 from .kinds import DecisionKind, EventKind
 from .route import Route, Sensed
 
 __all__ = ["Strategy", "GwacStrategy", "SteerStrategy", "STRATEGIES", "STEER_BUFFER",
-           "STEER_EVADE_NEAR", "make_strategy"]
+           "STEER_ESCAPE", "STEER_EVADE_NEAR", "make_strategy"]
 
 #: the clearance buffer of the ``gwac`` strategy's steering in a crowd
 #: (:class:`~gwac.online.vo.VOStrategy`'s ``buffer`` options): of the free velocities, one
@@ -58,6 +59,13 @@ STEER_BUFFER = {"buffer": 0.1, "buffer_horizon": 0.5, "buffer_cost": 2.0}
 #: deeper contact a second later that the decisions in between could still avoid
 #: (docs/online.md#crowds).
 STEER_EVADE_NEAR = 0.5
+
+#: whether the ``gwac`` strategy's steering, when no velocity is free, first searches a way
+#: out in space and time (:func:`gwac.online.escape.escape_path`, the W/A C rules' last
+#: resort, among any number of people) and drives it, before the fan of straight moves
+#: (docs/online.md#crowds). The fan keeps one velocity and then stands; the way may turn
+#: and change speed, and keeps the margin for 2 s under the prediction.
+STEER_ESCAPE = True
 
 
 @runtime_checkable
@@ -105,7 +113,10 @@ class GwacStrategy:
     that keeps clearest of the obstacles' margins over the next 0.5 s, :data:`STEER_EVADE_NEAR`,
     and among those the least deep over the next 1.5 s) and a clearance
     buffer (:data:`STEER_BUFFER`: of the free velocities, those that pass closer than 0.1 m
-    in the next 0.5 s give up some progress). A ``crowd`` event
+    in the next 0.5 s give up some progress). Before that fan evade, the steering searches a
+    way out in space and time that keeps every margin for 2 s under the prediction
+    (:data:`STEER_ESCAPE`, the W/A C rules' last resort, :mod:`gwac.online.escape`) and
+    drives its first sensing period when it finds one. A ``crowd`` event
     is logged when it starts steering (``steering: true``, with the number ``sensed`` in
     range) and when it goes back to W/A C (first replanning, when the steering left the
     route's next vertex behind a static obstacle). The paper's scenes have at most 8 moving
@@ -127,6 +138,9 @@ class GwacStrategy:
         Metres of clearance the steering's free velocities should keep over the next 0.5 s
         (default :data:`STEER_BUFFER`'s 0.1; 0: none, as in 0.6.0), at 2 m/s of progress
         per metre short (:class:`~gwac.online.vo.VOStrategy`'s ``buffer`` options).
+    escape : bool, optional
+        Whether the steering's evade searches a way out first (default
+        :data:`STEER_ESCAPE`, True; False: the fan alone, as up to 0.9.2).
 
     Examples
     --------
@@ -145,7 +159,8 @@ class GwacStrategy:
     name = "gwac"
 
     def __init__(self, ctx: DynamicContext, crowd: int | None | str = "context",
-                 foresight: float | None = None, buffer: float | None = None):
+                 foresight: float | None = None, buffer: float | None = None,
+                 escape: bool | None = None):
         if crowd == "context":
             crowd = ctx.crowd
         try:
@@ -155,6 +170,8 @@ class GwacStrategy:
         self.ctx = ctx
         self.foresight = foresight
         self.buffer = STEER_BUFFER["buffer"] if buffer is None else buffer
+        self.escape = STEER_ESCAPE if escape is None else bool(escape)
+        self._escaping = False
         self._steer = None
         self.steering = False
         if foresight is not None or buffer is not None:
@@ -219,6 +236,10 @@ class GwacStrategy:
             if not self.steering:
                 vo.reset(t)  # nothing left from an earlier crowd
             d = vo.decide(t, route, known)
+            if self.escape and d.kind is DecisionKind.EVADE:
+                d = self._way_out(t, d, known)
+            else:
+                self._escaping = False
             d.steering = True
         else:
             if self.steering:  # back to W/A C: from here, clear of the static obstacles
@@ -229,6 +250,28 @@ class GwacStrategy:
                         *d.events]
             self.steering = steer
         return d
+
+
+    def _way_out(self, t: float, d: Decision, known: list[Sensed]) -> Decision:
+        """The steering's evade ``d``, or the first sensing period of a way out in space
+        and time (:func:`gwac.online.escape._escape`) when one is found. The way's ``evade``
+        event replaces the fan's, and is logged as the fan's would be (when the kind of
+        decision or its obstacle changes), and also when the robot starts driving ways."""
+        vo = self._steer
+        route = vo.last["route"]
+        e = _escape(self.ctx, t, route, known, d.obstacle, gate=False)
+        if e is None:
+            self._escaping = False
+            return d
+        fan = [ev for ev in d.events if ev["kind"] == EventKind.EVADE]
+        log = bool(fan) or not self._escaping
+        e.events = [*(ev for ev in d.events if ev["kind"] != EventKind.EVADE),
+                    *(e.events if log else [])]
+        e.meets = d.meets
+        end = e.route.point_at(e.knots[-1, 0])
+        vo._v_last = (end - route.points[0]) / self.ctx.period
+        self._escaping = True
+        return e
 
 
 class SteerStrategy:

@@ -164,7 +164,7 @@ class VOStrategy:
     last : dict
         What the last decision saw: ``velocities`` (n, 2) candidates, ``free`` (n,) bool,
         ``static_ok`` (n,) bool, ``contact`` (n,) first-contact keys (``inf``: free), ``chosen``
-        (index) and ``target``.
+        (index), ``target`` and ``route`` (the route it headed along, after any replan).
 
     Examples
     --------
@@ -679,7 +679,7 @@ class VOStrategy:
         else:
             self._stuck_since = None
         self.last = {"velocities": V, "free": free, "static_ok": static_ok, "contact": key,
-                     "chosen": i, "target": target}
+                     "chosen": i, "target": target, "route": route}
         s = float(sp[i])
         if s == 0.0:
             knots = np.array([[0.0, t], [0.0, t + T]])
