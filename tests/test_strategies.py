@@ -335,7 +335,7 @@ class _Recorder:
 
     def decide(self, t, route, known):
         d = self.inner.decide(t, route, known)
-        self.log.append((t, list(known), d, self.inner._escaping))
+        self.log.append((t, list(known), d, self.inner._escaping is not None))
         return d
 
 
@@ -360,7 +360,6 @@ def test_the_steering_evade_drives_a_way_out_where_the_fan_went_into_margins(see
         runs[escape], logs[escape] = gwac.simulate(scn, strategy=rec), rec.log
     # the fan of straight moves alone (gwac 0.9.2) went into people's margins here
     assert runs[False].audit.avoidable
-    assert not any(esc for *_, esc in logs[False])
     run = runs[True]
     assert run.status is RunStatus.REACHED
     assert np.allclose(run.trajectory[-1, 1:], scn.robot.goal)
@@ -380,3 +379,12 @@ def test_the_steering_evade_drives_a_way_out_where_the_fan_went_into_margins(see
             gap = [distance_to_convex(p[None, :], hull + ob.position(tau))[0]
                    for p, tau in zip(pts, taus, strict=True)]
             assert min(gap) >= margin - tol, (t, ob.index, min(gap))
+    # every change between driving a way and the fan's evade is in the event log: each
+    # evade decision's event says which (a way keeps the margin: clearance >= margin)
+    evades = [(t, d, esc) for t, _, d, esc in logs[True] if d.kind is DecisionKind.EVADE]
+    for (_, _, a), (t, d, b) in zip(evades, evades[1:], strict=False):
+        if a != b:
+            ev = [e for e in d.events if e["kind"] == EventKind.EVADE]
+            assert ev, t
+            if b:
+                assert ev[0]["clearance"] >= margin - tol, (t, ev[0])

@@ -388,13 +388,18 @@ def _trace(sets: _Cells, X, Y, pos, t0, dt, r_cells, target) -> np.ndarray:
     back through the reachable sets of the steps (each predecessor the nearest in reach)."""
     # the depth of the cells reachable at the horizon: their distance to the nearest other
     # cell, computed over their bounding box grown by one cell (which holds a nearest one
-    # of each: clamp any other cell's coordinates to the grown box's)
+    # of each: clamp any other cell's coordinates to the grown box's). scipy does not count
+    # the cells beyond the grid's edge, so a set that touches it gets the whole grid's
     last = sets.window(len(sets) - 1, 0, sets.size, 0, sets.size)
     rows, cols = np.flatnonzero(last.any(axis=1)), np.flatnonzero(last.any(axis=0))
-    a0, b0 = rows[0] - 1, cols[0] - 1
-    box = np.zeros((rows[-1] - a0 + 2, cols[-1] - b0 + 2), dtype=bool)
-    box[1:-1, 1:-1] = last[a0 + 1:rows[-1] + 1, b0 + 1:cols[-1] + 1]
-    depth = ndimage.distance_transform_edt(box)
+    if min(rows[0], cols[0]) == 0 or max(rows[-1], cols[-1]) == sets.size - 1:
+        a0 = b0 = 0
+        depth = ndimage.distance_transform_edt(last)
+    else:
+        a0, b0 = rows[0] - 1, cols[0] - 1
+        box = np.zeros((rows[-1] - a0 + 2, cols[-1] - b0 + 2), dtype=bool)
+        box[1:-1, 1:-1] = last[a0 + 1:rows[-1] + 1, b0 + 1:cols[-1] + 1]
+        depth = ndimage.distance_transform_edt(box)
     js, iis = np.nonzero(depth >= depth.max() - 1e-9)
     js, iis = js + a0, iis + b0
     end = np.column_stack([X[js, iis], Y[js, iis]])

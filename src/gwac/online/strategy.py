@@ -171,7 +171,7 @@ class GwacStrategy:
         self.foresight = foresight
         self.buffer = STEER_BUFFER["buffer"] if buffer is None else buffer
         self.escape = STEER_ESCAPE if escape is None else bool(escape)
-        self._escaping = False
+        self._escaping = None  # (obstacle,) of the way out driven last (None: none)
         self._steer = None
         self.steering = False
         if foresight is not None or buffer is not None:
@@ -235,13 +235,16 @@ class GwacStrategy:
             vo = self._steering()
             if not self.steering:
                 vo.reset(t)  # nothing left from an earlier crowd
+            was = self._escaping
+            if was:  # a fan evade after a way logs its event, whatever the obstacle
+                vo._state = None
             d = vo.decide(t, route, known)
+            self._escaping = None
             if self.escape and d.kind is DecisionKind.EVADE:
-                d = self._way_out(t, d, known)
-            else:
-                self._escaping = False
+                d = self._way_out(t, d, known, was)
             d.steering = True
         else:
+            self._escaping = None
             if self.steering:  # back to W/A C: from here, clear of the static obstacles
                 route = _clear_of_walls(self._steering(), route, back)
             d = decide(self.ctx, t, route, known)
@@ -251,26 +254,24 @@ class GwacStrategy:
             self.steering = steer
         return d
 
-
-    def _way_out(self, t: float, d: Decision, known: list[Sensed]) -> Decision:
+    def _way_out(self, t: float, d: Decision, known: list[Sensed], was) -> Decision:
         """The steering's evade ``d``, or the first sensing period of a way out in space
         and time (:func:`gwac.online.escape._escape`) when one is found. The way's ``evade``
-        event replaces the fan's, and is logged as the fan's would be (when the kind of
-        decision or its obstacle changes), and also when the robot starts driving ways."""
+        event replaces the fan's; it is logged when the robot starts driving ways (``was``:
+        ``(obstacle,)`` of the way driven in the last decision, None if none), or when the
+        obstacle changes. A fan evade after a way always logs its own."""
         vo = self._steer
         route = vo.last["route"]
         e = _escape(self.ctx, t, route, known, d.obstacle, gate=False)
         if e is None:
-            self._escaping = False
             return d
-        fan = [ev for ev in d.events if ev["kind"] == EventKind.EVADE]
-        log = bool(fan) or not self._escaping
+        log = was != (d.obstacle,)
         e.events = [*(ev for ev in d.events if ev["kind"] != EventKind.EVADE),
                     *(e.events if log else [])]
         e.meets = d.meets
         end = e.route.point_at(e.knots[-1, 0])
         vo._v_last = (end - route.points[0]) / self.ctx.period
-        self._escaping = True
+        self._escaping = (d.obstacle,)
         return e
 
 
