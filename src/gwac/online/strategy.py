@@ -254,7 +254,8 @@ class GwacStrategy:
             self.steering = steer
         return d
 
-    def _way_out(self, t: float, d: Decision, known: list[Sensed], was) -> Decision:
+    def _way_out(self, t: float, d: Decision, known: list[Sensed],
+                 was: tuple | None) -> Decision:
         """The steering's evade ``d``, or the first sensing period of a way out in space
         and time (:func:`gwac.online.escape._escape`) when one is found. The way's ``evade``
         event replaces the fan's; it is logged when the robot starts driving ways (``was``:
