@@ -365,3 +365,32 @@ def test_the_exact_check_leaves_out_only_the_far_obstacles():
     far = Sensed(2, 0.0, np.array([1.0, 5.0]), np.zeros(2), square)
     kept = _within([near, coming, far], way[:-1], way[1:], keep=0.5)
     assert [b.index for b in kept] == [0, 1]
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.integers(5, 140), st.integers(2, 10), st.floats(0.05, 0.9), st.integers(0, 2**32 - 1))
+def test_the_compiled_trace_back_takes_the_cells_the_plain_one_took(size, steps, density,
+                                                                    seed):
+    from gwac.online._kernels import trace_cells
+    from gwac.online.escape import _pack
+
+    rng = np.random.default_rng(seed)
+    sets = rng.random((steps, size, size)) < density
+    cur = (int(rng.integers(0, size)), int(rng.integers(0, size)))
+    sets[-1][cur] = True
+    for s in range(steps - 1):  # one cell at least in every window the plain loop reads
+        sets[s][min(size - 1, cur[0] + 2), cur[1]] |= s % 3 == 0
+    w, r = 2, 2.0
+    plain, c = [], cur
+    for s in range(steps - 2, -1, -1):  # gwac 0.9.2's loop
+        a0, b0 = max(0, c[0] - w), max(0, c[1] - w)
+        pj, pi = np.nonzero(sets[s][a0:c[0] + w + 1, b0:c[1] + w + 1])
+        if not len(pj):
+            return  # (the search never asks for a step without a cell in reach)
+        pj, pi = pj + a0, pi + b0
+        d = np.hypot(pj - c[0], pi - c[1])
+        best = int(np.argmin(np.where(d <= r * (1 + 1e-12), d, np.inf)))
+        c = (int(pj[best]), int(pi[best]))
+        plain.append(c)
+    got = trace_cells(_pack(sets), cur[0], cur[1], w, r)
+    assert [tuple(map(int, x)) for x in got] == plain

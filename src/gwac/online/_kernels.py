@@ -715,3 +715,32 @@ def reach_sets(first, free, colmask_lo, steps, w, reach_of, j0, j1, i0, i1, sten
         if a1 == 0:
             return sets, k - 1
     return sets, steps
+
+
+@njit(cache=True)
+def trace_cells(sets, cj, ci, w, r):  # pragma: no cover
+    """The cells of the escape search's way back (:mod:`gwac.online.escape`), from cell
+    ``(cj, ci)`` of the last of the packed sets of :func:`reach_sets`: for each earlier step,
+    latest first, the nearest cell of its set within ``r`` cells (within ``w`` rows and
+    columns; the first in row-major order of the nearest), found from the last one taken.
+    Returns an (steps - 1, 2) array of (row, column)."""
+    steps, size, _ = sets.shape
+    out = np.empty((steps - 1, 2), dtype=np.int64)
+    for s in range(steps - 2, -1, -1):
+        best, bj, bi = np.inf, -1, -1
+        fj, fi = -1, -1  # the first cell of the window (none within r: as np.argmin would)
+        for a in range(max(0, cj - w), min(size, cj + w + 1)):
+            for b in range(max(0, ci - w), min(size, ci + w + 1)):
+                if not (sets[s, a, b >> 6] >> np.uint64(b & 63)) & np.uint64(1):
+                    continue
+                if fj < 0:
+                    fj, fi = a, b
+                d = math.hypot(a - cj, b - ci)
+                if d <= r * (1 + 1e-12) and d < best:
+                    best, bj, bi = d, a, b
+        if bj < 0:
+            bj, bi = fj, fi
+        cj, ci = bj, bi
+        out[steps - 2 - s, 0] = cj
+        out[steps - 2 - s, 1] = ci
+    return out

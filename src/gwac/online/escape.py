@@ -32,9 +32,10 @@ and at least two sensing periods).
 
 The steps after the first run in one compiled kernel (:func:`gwac.online._kernels.reach_sets`)
 on rows of bits, 64 cells a word: each step's set is the last one's grown by a move (row by
-row, each row widened by up to two cells), the free mask and the stencils cleared; the
-exact first step and the tests of the obstacles' distances skip the obstacles that a bound
-shows to be farther than the margin.
+row, each row widened by up to two cells), the free mask and the stencils cleared; the way
+back is traced in another (:func:`gwac.online._kernels.trace_cells`). The exact first step
+and the tests of the obstacles' distances skip the obstacles that a bound shows to be
+farther than the margin.
 
 Of the cells still reachable at the horizon the search heads for one deepest inside them
 (the farthest from being caught), the nearest of those to the route's next vertex, and traces
@@ -61,7 +62,7 @@ from scipy import ndimage
 
 from ..geometry.convex import convex_hull, distance_to_convex
 from ..geometry.predicates import segments_free
-from ._kernels import clear_stencils, reach_sets
+from ._kernels import clear_stencils, reach_sets, trace_cells
 from .context import DynamicContext
 from .decision import Decision, _pt
 from .kinds import DecisionKind, EventKind
@@ -215,8 +216,9 @@ def escape_path(ctx: DynamicContext, t0: float, pos, known: list[Sensed],
     # the first step, from the robot's real place to the centres within one step, exactly
     j0 = i0 = n - w  # the window that holds all that is reachable (it grows by w a step)
     j1 = i1 = n + w + 1
-    reach = np.hypot(X - pos[0], Y - pos[1]) <= step * (1 + 1e-12)
-    reach &= free
+    reach = np.zeros_like(free)  # (nothing beyond the window is within a step)
+    win = (slice(j0, j1), slice(i0, i1))
+    reach[win] = (np.hypot(X[win] - pos[0], Y[win] - pos[1]) <= step * (1 + 1e-12)) & free[win]
     reach = _first_step(ctx, reach, X, Y, pos, t0, t0 + dt, obs, hulls, keep)
     block(reach, t0 + dt, j0, j1, i0, i1)
     if not reach.any():
@@ -406,15 +408,9 @@ def _trace(sets: _Cells, X, Y, pos, t0, dt, r_cells, target) -> np.ndarray:
     k = int(np.argmin(np.hypot(*(end - np.asarray(target, float)).T)))
     cur = (int(js[k]), int(iis[k]))
     rows = [[t0 + len(sets) * dt, X[cur], Y[cur]]]
-    w = int(math.floor(r_cells))
-    for s in range(len(sets) - 2, -1, -1):
-        a0, b0 = max(0, cur[0] - w), max(0, cur[1] - w)
-        pj, pi = np.nonzero(sets.window(s, a0, cur[0] + w + 1, b0, cur[1] + w + 1))
-        pj, pi = pj + a0, pi + b0
-        d = np.hypot(pj - cur[0], pi - cur[1])
-        best = int(np.argmin(np.where(d <= r_cells * (1 + 1e-12), d, np.inf)))
-        cur = (int(pj[best]), int(pi[best]))
-        rows.append([t0 + (s + 1) * dt, X[cur], Y[cur]])
+    back = trace_cells(sets.sets, cur[0], cur[1], int(math.floor(r_cells)), float(r_cells))
+    for k, (j, i) in enumerate(back):
+        rows.append([t0 + (len(sets) - 1 - k) * dt, X[j, i], Y[j, i]])
     rows.append([t0, float(pos[0]), float(pos[1])])
     return np.array(rows[::-1], dtype=float)
 
