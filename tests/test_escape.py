@@ -268,15 +268,30 @@ def test_quarter_period_steps_find_the_narrow_way_that_period_steps_miss():
 
 def _reach_reference(first, free, steps, w, j0, j1, i0, i1, stencils, which, centres):
     """The search's reachable sets the plain way (scipy's binary dilation of each set within
-    its window, the free mask, the stencils cleared by ``clear_stencils``), as gwac 0.9.2
+    its window, the free mask, the stencils cleared within the window), as gwac 0.9.2
     computed them."""
     from scipy import ndimage
 
-    from gwac.online._kernels import clear_stencils
+    def clear_stencils(reach, j0, j1, i0, i1, stencils, which, cj, ci):
+        m = stencils.shape[1] // 2
+        for p in range(len(which)):
+            mask = np.zeros_like(reach)
+            a0, b0 = cj[p] - m, ci[p] - m
+            sa = slice(max(a0, j0), min(a0 + 2 * m + 1, j1))
+            sb = slice(max(b0, i0), min(b0 + 2 * m + 1, i1))
+            if sa.start < sa.stop and sb.start < sb.stop:
+                mask[sa, sb] = stencils[which[p]][sa.start - a0:sa.stop - a0,
+                                                  sb.start - b0:sb.stop - b0]
+            reach &= ~mask
 
     offs = np.arange(-w, w + 1)
     disk = np.hypot(*np.meshgrid(offs, offs)) <= w * (1 + 1e-12)
     size = first.shape[0]
+    first = first.copy()  # the first step's set is cleared too
+    cj, ci = centres(1)
+    clear_stencils(first, j0, j1, i0, i1, stencils, which, cj, ci)
+    if not first.any():
+        return [], 0
     sets = [first]
     for k in range(2, steps + 1):
         j0, j1 = max(0, j0 - w), min(size, j1 + w)
@@ -299,7 +314,7 @@ def test_the_compiled_reachable_sets_are_the_plain_dilation_cell_for_cell(size, 
                                                                          density, people,
                                                                          seed):
     from gwac.online._kernels import reach_sets
-    from gwac.online.escape import _Cells, _pack
+    from gwac.online.escape import _pack, _unpack
 
     rng = np.random.default_rng(seed)
     free = rng.random((size, size)) >= density
@@ -331,9 +346,8 @@ def test_the_compiled_reachable_sets_are_the_plain_dilation_cell_for_cell(size, 
                          j0, j1, j0, j1, _pack(stencils), which, Q0, Vo, t0, dt, x00, y00,
                          cell)
     assert n == n_ref
-    cells = _Cells(sets, size)
     for s in range(n):
-        np.testing.assert_array_equal(cells.window(s, 0, size, 0, size), ref[s])
+        np.testing.assert_array_equal(_unpack(sets[s], size), ref[s])
 
 
 @settings(max_examples=60, deadline=None)

@@ -613,25 +613,32 @@ def shortest_from_first(n, ii, jj, w):
 
 
 @njit(cache=True)
-def clear_stencils(reach, j0, j1, i0, i1, stencils, which, cj, ci):  # pragma: no cover
-    """Clear, within the window ``[j0, j1) x [i0, i1)`` of ``reach``, the True cells of each
-    obstacle's stencil ``stencils[which[p]]`` (odd size, centred) placed at cell
-    ``(cj[p], ci[p])`` (the escape search's blocking step, :mod:`gwac.online.escape`)."""
-    m = stencils.shape[1] // 2
-    for p in range(which.shape[0]):
-        st = stencils[which[p]]
-        a0 = max(j0, cj[p] - m)
-        a1 = min(j1, cj[p] + m + 1)
-        b0 = max(i0, ci[p] - m)
-        b1 = min(i1, ci[p] + m + 1)
-        for a in range(a0, a1):
-            ra = a - cj[p] + m
-            for b in range(b0, b1):
-                if reach[a, b] and st[ra, b - ci[p] + m]:
-                    reach[a, b] = False
-
-
-
+def _grown(prev, free, out, H, w, reach_of, a0, a1, r0, r1, cols):  # pragma: no cover
+    """Rows ``r0:r1`` of ``out``: the free cells (``free``, in the columns ``cols``) within
+    one move of a cell of ``prev`` (packed rows, its cells in rows ``a0:a1``), a move being
+    ``dj`` rows and up to ``reach_of[dj + w]`` columns; ``H`` is scratch, the rows of
+    ``prev`` widened by 0 .. w cells."""
+    nw = prev.shape[1]
+    for a in range(a0, a1):
+        for q in range(nw):
+            x = prev[a, q]
+            xl = prev[a, q - 1] if q > 0 else np.uint64(0)
+            xr = prev[a, q + 1] if q + 1 < nw else np.uint64(0)
+            acc = x
+            H[0, a, q] = acc
+            for h in range(1, w + 1):
+                sh, back = np.uint64(h), np.uint64(64 - h)
+                acc |= (x >> sh) | (xr << back) | (x << sh) | (xl >> back)
+                H[h, a, q] = acc
+    for a in range(r0, r1):
+        for q in range(nw):
+            acc = np.uint64(0)
+            for dj in range(-w, w + 1):
+                h = reach_of[dj + w]
+                a2 = a + dj
+                if h >= 0 and a0 <= a2 < a1:
+                    acc |= H[h, a2, q]
+            out[a, q] = acc & free[a, q] & cols[q]
 
 
 @njit(cache=True)
@@ -641,51 +648,30 @@ def reach_sets(first, free, colmask_lo, steps, w, reach_of, j0, j1, i0, i1, sten
     rows of bits (bit ``b % 64`` of word ``b // 64`` is column b): ``sets[0]`` is ``first``
     (the cells the first step reaches, all in the window ``[j0, j1) x [i0, i1)``), and
     ``sets[k - 1]``, for k = 2 .. ``steps``, the free cells (``free``) within one move of
-    one of ``sets[k - 2]``, in the window grown by ``w`` (< 64; clamped to the grid), less
-    the cells of each obstacle's packed stencil ``stencils[which[p]]`` (odd size, centred)
-    placed at its cell at ``t0 + k * dt``. A move goes ``dj`` rows (|dj| <= w) and up to
-    ``reach_of[dj + w]`` columns either way (-1: none; a disk's rows). ``colmask_lo[c]`` is
-    the packed row of the columns below c. Returns ``(sets, k)``: the sets of the first k
-    steps have a cell, and the next one none (k = ``steps``: all have one; ``first`` must
-    have one)."""
+    one of ``sets[k - 2]``, in the window grown by ``w`` (< 64; clamped to the grid); each
+    less the cells of each obstacle's packed stencil ``stencils[which[p]]`` (odd size,
+    centred) placed at its cell at ``t0 + k * dt``. A move goes ``dj`` rows (|dj| <= w) and
+    up to ``reach_of[dj + w]`` columns either way (-1: none; a disk's rows).
+    ``colmask_lo[c]`` is the packed row of the columns below c. Returns ``(sets, k)``: the
+    sets of the first k steps have a cell, and the next one none (k = ``steps``: all have
+    one)."""
     size, nw = first.shape
     sets = np.zeros((steps, size, nw), dtype=np.uint64)
+    sets[0] = first
     H = np.zeros((w + 1, size, nw), dtype=np.uint64)  # rows of the last set, h cells wider
     a0, a1 = size, 0
-    for a in range(size):
-        for q in range(nw):
-            sets[0, a, q] = first[a, q]
-            if first[a, q]:
-                a0, a1 = min(a0, a), max(a1, a + 1)
     m = stencils.shape[1] // 2
     sw = stencils.shape[2]
-    for k in range(2, steps + 1):
-        j0, j1 = max(0, j0 - w), min(size, j1 + w)
-        i0, i1 = max(0, i0 - w), min(size, i1 + w)
-        prev = sets[k - 2]
+    for k in range(1, steps + 1):
         out = sets[k - 1]
-        r0, r1 = max(j0, a0 - w), min(j1, a1 + w)
-        cols = colmask_lo[i1] & ~colmask_lo[i0]  # the window's columns
-        for a in range(a0, a1):  # the last set's rows, widened by 0 .. w cells
-            for q in range(nw):
-                x = prev[a, q]
-                xl = prev[a, q - 1] if q > 0 else np.uint64(0)
-                xr = prev[a, q + 1] if q + 1 < nw else np.uint64(0)
-                acc = x
-                H[0, a, q] = acc
-                for h in range(1, w + 1):
-                    sh, back = np.uint64(h), np.uint64(64 - h)
-                    acc |= (x >> sh) | (xr << back) | (x << sh) | (xl >> back)
-                    H[h, a, q] = acc
-        for a in range(r0, r1):
-            for q in range(nw):
-                acc = np.uint64(0)
-                for dj in range(-w, w + 1):
-                    h = reach_of[dj + w]
-                    a2 = a + dj
-                    if h >= 0 and a0 <= a2 < a1:
-                        acc |= H[h, a2, q]
-                out[a, q] = acc & free[a, q] & cols[q]
+        if k == 1:
+            r0, r1 = j0, j1
+        else:
+            j0, j1 = max(0, j0 - w), min(size, j1 + w)
+            i0, i1 = max(0, i0 - w), min(size, i1 + w)
+            r0, r1 = max(j0, a0 - w), min(j1, a1 + w)
+            _grown(sets[k - 2], free, out, H, w, reach_of, a0, a1, r0, r1,
+                   colmask_lo[i1] & ~colmask_lo[i0])
         t = t0 + k * dt
         for p in range(which.shape[0]):
             st = stencils[which[p]]

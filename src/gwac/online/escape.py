@@ -30,9 +30,10 @@ and at least two sensing periods).
   from every enlarged static polygon (then a straight step between two free centres stays
   out of them), and in the world.
 
-The steps after the first run in one compiled kernel (:func:`gwac.online._kernels.reach_sets`)
-on rows of bits, 64 cells a word: each step's set is the last one's grown by a move (row by
-row, each row widened by up to two cells), the free mask and the stencils cleared; the way
+The reachable sets are made in one compiled kernel (:func:`gwac.online._kernels.reach_sets`;
+the first step's exact test before it) on rows of bits, 64 cells a word: each step's set is
+the last one's grown by a move (row by row, each row widened by up to two cells), the free
+mask and the stencils cleared; the way
 back is traced in another (:func:`gwac.online._kernels.trace_cells`). The exact first step
 and the tests of the obstacles' distances skip the obstacles that a bound shows to be
 farther than the margin.
@@ -62,7 +63,7 @@ from scipy import ndimage
 
 from ..geometry.convex import convex_hull, distance_to_convex
 from ..geometry.predicates import segments_free
-from ._kernels import clear_stencils, reach_sets, trace_cells
+from ._kernels import reach_sets, trace_cells
 from .context import DynamicContext
 from .decision import Decision, _pt
 from .kinds import DecisionKind, EventKind
@@ -204,15 +205,6 @@ def escape_path(ctx: DynamicContext, t0: float, pos, known: list[Sensed],
     offs = np.arange(-w, w + 1)
     disk = np.hypot(*np.meshgrid(offs, offs)) <= r_cells * (1 + 1e-12)
 
-    def block(reach, t, j0, j1, i0, i1):
-        # every cell left keeps ``need`` from each hull at ``t``: a step that ends there, and
-        # the next step that starts there, keep the margin
-        if len(obs):
-            Q = Q0 + Vo * (t - t0)
-            clear_stencils(reach, j0, j1, i0, i1, stack, which,
-                           np.rint((Q[:, 1] - Y[0, 0]) / cell).astype(np.int64),
-                           np.rint((Q[:, 0] - X[0, 0]) / cell).astype(np.int64))
-
     # the first step, from the robot's real place to the centres within one step, exactly
     j0 = i0 = n - w  # the window that holds all that is reachable (it grows by w a step)
     j1 = i1 = n + w + 1
@@ -220,12 +212,11 @@ def escape_path(ctx: DynamicContext, t0: float, pos, known: list[Sensed],
     win = (slice(j0, j1), slice(i0, i1))
     reach[win] = (np.hypot(X[win] - pos[0], Y[win] - pos[1]) <= step * (1 + 1e-12)) & free[win]
     reach = _first_step(ctx, reach, X, Y, pos, t0, t0 + dt, obs, hulls, keep)
-    block(reach, t0 + dt, j0, j1, i0, i1)
-    if not reach.any():
-        return None
-    # the steps after the first, compiled, on rows of bits (64 cells a word): each set the
-    # free cells within a move of the last one's, less the obstacles' stencils at the
-    # step's end. A move: dj rows, up to reach_of[dj + w] columns either way (the disk's)
+    # then, compiled, on rows of bits (64 cells a word): each step's set the free cells
+    # within a move of the last one's (the first step's: those above), less the cells within
+    # ``need`` of a hull at the step's end (the obstacles' stencils), so that a step that
+    # ends there, and the next one that starts there, keep the margin. A move: dj rows, up
+    # to reach_of[dj + w] columns either way (the disk's)
     reach_of = np.array([np.max(np.flatnonzero(row)) - w if row.any() else -1
                          for row in disk], dtype=np.int64)
     size = X.shape[0]
@@ -234,8 +225,7 @@ def escape_path(ctx: DynamicContext, t0: float, pos, known: list[Sensed],
                             t0, dt, X[0, 0], Y[0, 0], cell)
     if done < steps:
         return None
-    return _trace(_Cells(sets, size), X, Y, pos, t0, dt, r_cells,
-                  pos if target is None else target)
+    return _trace(sets, size, X, Y, pos, t0, dt, r_cells, pos if target is None else target)
 
 
 def _pack(cells: np.ndarray) -> np.ndarray:
@@ -255,20 +245,10 @@ def _columns_below(size: int) -> np.ndarray:
     return _pack(np.arange(size)[None, :] < np.arange(size + 1)[:, None])
 
 
-class _Cells:
-    """The packed reachable sets of :func:`reach_sets`, read back as boolean windows."""
-
-    def __init__(self, sets: np.ndarray, size: int):
-        self.sets, self.size = sets, size
-
-    def __len__(self) -> int:
-        return len(self.sets)
-
-    def window(self, s: int, a0: int, a1: int, b0: int, b1: int) -> np.ndarray:
-        """Rows ``a0:a1``, columns ``b0:b1`` (clamped to the grid) of step ``s``'s set."""
-        a1, b1 = min(a1, self.size), min(b1, self.size)
-        rows = self.sets[s, a0:a1].astype("<u8").view(np.uint8)
-        return np.unpackbits(rows, axis=-1, bitorder="little")[:, b0:b1].astype(bool)
+def _unpack(rows: np.ndarray, size: int) -> np.ndarray:
+    """Packed rows (..., words) back as boolean cells (..., ``size``)."""
+    cells = np.unpackbits(rows.astype("<u8").view(np.uint8), axis=-1, bitorder="little")
+    return cells[..., :size].astype(bool)
 
 
 def _geom(hull: np.ndarray):
@@ -371,8 +351,7 @@ def _first_step(ctx, reach, X, Y, pos, t0, t1, obs, hulls, keep) -> np.ndarray:
     # >= keep: only the others are measured (with a micrometre to spare over rounding)
     move = float(np.max(np.hypot(*(C - pos).T)))
     for b, h in zip(obs, hulls, strict=True):
-        far = math.dist(b.position(t0), pos) - float(np.max(np.hypot(*h.T))) - move \
-            - b.speed * (t1 - t0)
+        far = math.dist(b.position(t0), pos) - _radius(b.shape) - move - b.speed * (t1 - t0)
         if far > keep + 1e-6:
             continue
         ok &= _move_gaps(b, h, pos, t0, C, t1) >= keep
@@ -385,16 +364,17 @@ def _first_step(ctx, reach, X, Y, pos, t0, t1, obs, hulls, keep) -> np.ndarray:
     return out
 
 
-def _trace(sets: _Cells, X, Y, pos, t0, dt, r_cells, target) -> np.ndarray:
+def _trace(sets: np.ndarray, size: int, X, Y, pos, t0, dt, r_cells, target) -> np.ndarray:
     """The way from ``pos`` to the cell reachable at the horizon nearest ``target``, traced
-    back through the reachable sets of the steps (each predecessor the nearest in reach)."""
+    back through the reachable sets of the steps (packed, :func:`reach_sets`; each
+    predecessor the nearest in reach)."""
     # the depth of the cells reachable at the horizon: their distance to the nearest other
     # cell, computed over their bounding box grown by one cell (which holds a nearest one
     # of each: clamp any other cell's coordinates to the grown box's). scipy does not count
     # the cells beyond the grid's edge, so a set that touches it gets the whole grid's
-    last = sets.window(len(sets) - 1, 0, sets.size, 0, sets.size)
+    last = _unpack(sets[-1], size)
     rows, cols = np.flatnonzero(last.any(axis=1)), np.flatnonzero(last.any(axis=0))
-    if min(rows[0], cols[0]) == 0 or max(rows[-1], cols[-1]) == sets.size - 1:
+    if min(rows[0], cols[0]) == 0 or max(rows[-1], cols[-1]) == size - 1:
         a0 = b0 = 0
         depth = ndimage.distance_transform_edt(last)
     else:
@@ -408,7 +388,7 @@ def _trace(sets: _Cells, X, Y, pos, t0, dt, r_cells, target) -> np.ndarray:
     k = int(np.argmin(np.hypot(*(end - np.asarray(target, float)).T)))
     cur = (int(js[k]), int(iis[k]))
     rows = [[t0 + len(sets) * dt, X[cur], Y[cur]]]
-    back = trace_cells(sets.sets, cur[0], cur[1], int(math.floor(r_cells)), float(r_cells))
+    back = trace_cells(sets, cur[0], cur[1], int(math.floor(r_cells)), float(r_cells))
     for k, (j, i) in enumerate(back):
         rows.append([t0 + (len(sets) - 1 - k) * dt, X[j, i], Y[j, i]])
     rows.append([t0, float(pos[0]), float(pos[1])])

@@ -424,10 +424,9 @@ def _evade(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
              for d in dist]
     hits = first_hits(ctx, _head_segments(pos, cand[idx], rests, _EVADE_REACH), plans, known,
                       t0, plain)
-    for i, d, rest, (th, _, kh) in zip(idx, dist, rests, hits, strict=True):
+    for i, d, rest, plan, (th, _, kh) in zip(idx, dist, rests, plans, hits, strict=True):
         e = cand[i]
-        t_arr = t0 + d / vmax
-        far = t_arr + 10.0
+        t_arr, far = float(plan[1, 1]), float(plan[2, 1])
         # its score is at most (far - t_arr) - 0.01 d: one that cannot beat the best so far
         # (the first best is kept) is not looked at
         if best is not None and (far - t_arr) - 0.01 * d < best[0]:
