@@ -42,7 +42,8 @@ def _ref_dist(R, Pk, shape):
 
 class _RefWorld:
     """Per-obstacle loops; an obstacle exists for appear <= t < disappear; one in view at
-    the last sensing that no longer exists is forgotten."""
+    the last sensing that no longer exists is forgotten, and so is one out of view whose
+    predicted shape is within range (its place seen empty)."""
 
     def __init__(self, scn):
         self.tracks = [track_of(o) for o in scn.dynamic_obstacles]
@@ -77,6 +78,8 @@ class _RefWorld:
             change = near != (k in self.in_view)
             if kn is not None:
                 change |= near & np.any(vel != kn.v[None, :], axis=1)
+                if k not in self.in_view:
+                    change |= ~near & self._predicted_near(kn, ts, robot)
             hit = np.flatnonzero(change)
             if len(hit):
                 first = min(first, int(hit[0]))
@@ -98,10 +101,18 @@ class _RefWorld:
                                            stopped_since=stopped if not np.any(v) else None)
                 self.in_view.add(k)
             else:
+                kn = self.known.get(k)
                 if k in self.in_view and not exists[0]:
+                    self.known.pop(k, None)
+                elif kn is not None and self._predicted_near(kn, np.array([t]),
+                                                             robot_xy[None])[0]:
                     self.known.pop(k, None)
                 self.in_view.discard(k)
         return events
+
+    def _predicted_near(self, kn, ts, robot):
+        pk = kn.q[None, :] + kn.v[None, :] * (ts - kn.t)[:, None]
+        return _ref_dist(robot, pk, self.shapes[kn.index]) <= self.R
 
 
 # -- scenes
@@ -280,6 +291,66 @@ def test_appear_and_disappear_bounds():
     brief = _World(_one(SQUARE, [1, 0], [], appear=1.02, disappear=1.08))
     ts = np.arange(1, 40) * 0.1
     assert brief.first_change(ts, np.zeros((len(ts), 2))) == -1
+
+
+def test_a_known_obstacle_is_forgotten_when_its_predicted_place_is_seen_empty():
+    # seen standing at (2, 0); out of view it walks off and leaves the scene; the robot,
+    # coming back towards the place, sees it empty and forgets it (0.10.0 kept it there)
+    scn = _one(SQUARE, [2, 0], [{"velocity": [0, 0], "duration": 1.0},
+                                {"velocity": [0, 3], "duration": 3.0}], disappear=4.0)
+    w = _World(scn)
+    w.sense(0.0, np.zeros(2))
+    assert w.known[0].stopped
+    far = np.array([-6.0, 0.0])  # out of range of the place: (2, 0) is 7.5 m from its edge
+    w.sense(0.5, far)
+    assert w.in_view == set() and 0 in w.known  # left the range; still believed standing
+    # the robot drives back from (-6, 0) at 1 m/s; the place comes within 3 m at x = -1.5
+    ts = 5.0 + np.arange(1, 80) * 0.1
+    robot = np.column_stack([-6.0 + (ts - 5.0), np.zeros(len(ts))])
+    i = w.first_change(ts, robot)
+    assert math.isclose(robot[i, 0], -1.5, abs_tol=0.1 + 1e-9) and robot[i, 0] >= -1.5 - 1e-9
+    assert w.first_change(ts[:i], robot[:i]) == -1
+    assert w.sense(float(ts[i]), robot[i]) == []  # no detection: nothing is there
+    assert 0 not in w.known
+    assert w.first_change(ts[i + 1:], robot[i + 1:]) == -1
+
+
+def test_a_forgotten_obstacle_is_detected_again():
+    # it turns out of view (the prediction goes on straight), its predicted place comes
+    # into view empty, it is forgotten, and it is detected again when it comes into view
+    scn = _one(SQUARE, [2, 0], [{"velocity": [2, 0], "duration": 2.0},
+                                {"velocity": [0, 0], "duration": 30.0}])
+    w = _World(scn)
+    robot = np.zeros(2)
+    assert w.sense(0.0, robot) == [{"kind": EventKind.DETECT, "obstacle": 0}]
+    w.sense(1.0, robot)  # at (4, 0): its edge 3.5 m away, out of the 3 m range
+    assert 0 in w.known and w.in_view == set()
+    # it stands at (6, 0) from t = 2; the prediction runs on to (2 + 2t, 0). The robot
+    # drives towards +x at 1 m/s from t = 1: the prediction stays ahead, out of range,
+    # and the real one, standing, comes into view first (at x = 2.5)
+    ts = 1.0 + np.arange(1, 60) * 0.1
+    robot_path = np.column_stack([ts - 1.0, np.zeros(len(ts))])
+    i = w.first_change(ts, robot_path)
+    assert math.isclose(robot_path[i, 0], 2.5, abs_tol=0.1 + 1e-9)
+    w.sense(float(ts[i]), robot_path[i])
+    assert w.known[0].stopped and w.in_view == {0}
+    # once more, from the start: the robot waits until the prediction runs into view
+    w = _World(scn)
+    w.sense(0.0, robot)
+    w.sense(1.0, robot)
+    back = np.array([16.0, 0.0])  # the prediction (2 + 2t, 0) reaches 12.5 m at t = 5.25
+    ts = 1.0 + np.arange(1, 80) * 0.1
+    i = w.first_change(ts, np.tile(back, (len(ts), 1)))
+    assert 5.2 < ts[i] < 5.4
+    w.sense(float(ts[i]), back)
+    assert 0 not in w.known
+    # the robot then drives to (9, 0): the real one (at (6, 0)) comes into view, news again
+    path = np.column_stack([np.linspace(16.0, 9.0, 20), np.zeros(20)])
+    ts2 = ts[i] + np.arange(1, 21) * 0.1
+    j = w.first_change(ts2, path)
+    assert j >= 0 and w.sense(float(ts2[j]), path[j]) == [
+        {"kind": EventKind.DETECT, "obstacle": 0}]
+    assert 0 in w.known
 
 
 @pytest.mark.parametrize("half", [0.01, 0.1, 0.5, 3.0])

@@ -11,7 +11,12 @@ polygon distance (the same arithmetic as a per-obstacle computation, batched per
 An obstacle exists for ``appear <= t < disappear``. One that is in view at a sensing and gone
 at the next (it disappeared, or left the range and disappeared before that sensing) is
 forgotten: removed from :attr:`_World.known`. One that disappears out of view stays known (the
-robot cannot tell).
+robot cannot tell) until the place where the robot predicts it comes into view: a known
+obstacle out of view whose predicted shape (its last sensed velocity kept) is within range at
+a sensing is forgotten too, since the robot sees that place empty (it disappeared, or it
+turned or stopped out of view; it is detected again when it comes into view). Without that, a
+person who stood still, walked out of view and left the scene stayed known standing there,
+and could cover the goal for good.
 """
 
 from __future__ import annotations
@@ -114,6 +119,8 @@ class _World:
         self._iv = np.zeros(K, dtype=bool)
         self._has = np.zeros(K, dtype=bool)
         self._kv = np.zeros((K, 2))
+        self._kq = np.zeros((K, 2))  # the known reference point at its sensing time _kt
+        self._kt = np.zeros(K)
         self._sync()
         # the bounding-circle test decides alone outside this band around the range
         self._eps = 1e-9 * (1.0 + self.R + (float(self._rad.max()) if K else 0.0))
@@ -226,8 +233,19 @@ class _World:
             for k, kn in self.known.items():
                 self._has[k] = True
                 self._kv[k] = kn.v
+                self._kq[k] = kn.q
+                self._kt[k] = kn.t
             self._sync()
         return self._iv, self._has, self._kv
+
+    def _seen_empty(self, ts: np.ndarray, robot: np.ndarray, ks: np.ndarray,
+                    out: np.ndarray) -> np.ndarray:
+        """(n, g) bool: obstacle ``ks[j]`` is known, marked in ``out`` (out of view), and its
+        predicted shape (from its last sensing, the velocity kept) is within the range of
+        ``robot[i]`` at ``ts[i]``: the robot sees the place empty."""
+        P = self._kq[ks][None, :, :] + self._kv[ks][None, :, :] * (
+            ts[:, None] - self._kt[ks][None, :])[..., None]
+        return self._near(robot, P, out & self._has[ks][None, :], ks)
 
     def _sync(self) -> None:
         self._mirror_of = self.known
@@ -237,8 +255,9 @@ class _World:
     def first_change(self, ts: np.ndarray, robot: np.ndarray) -> int:
         """Index of the first instant at which sensing brings something new (-1: none).
 
-        News is an obstacle coming into view, leaving it (also by disappearing), or in view
-        with a velocity that is not the one the robot knows.
+        News is an obstacle coming into view, leaving it (also by disappearing), in view
+        with a velocity that is not the one the robot knows, or known and out of view with
+        its predicted shape coming within range (the robot sees the place empty).
 
         Parameters
         ----------
@@ -259,7 +278,7 @@ class _World:
             return -1
         iv, has, kv = self._mirrors()
         alive = (self._appear <= ts[-1]) & (self._disappear > ts[0])
-        ks = np.flatnonzero(alive | iv)
+        ks = np.flatnonzero(alive | iv | has)
         if len(ks) == 0:
             return -1
         was, has, kv = iv[ks], has[ks], kv[ks]
@@ -270,6 +289,8 @@ class _World:
             near, vel, _ = self.view_all(ts[i0:i1], robot[i0:i1], ks)
             change = near != was[None, :]
             change |= near & has[None, :] & np.any(vel != kv[None, :, :], axis=2)
+            # a known obstacle out of view whose predicted place comes into view, empty
+            change |= self._seen_empty(ts[i0:i1], robot[i0:i1], ks, ~near & ~was[None, :])
             hit = np.flatnonzero(change.any(axis=1))
             if len(hit):
                 return i0 + int(hit[0])
@@ -304,6 +325,14 @@ class _World:
         for k in map(int, np.flatnonzero(was & ~near & ~exists)):
             self.known.pop(k, None)
             self._has[k] = False
+        # known, out of view, and its predicted place in view: the robot sees it empty
+        out = np.flatnonzero(self._has & ~near)
+        if len(out):
+            empty = self._seen_empty(ts, np.asarray(robot_xy, dtype=float)[None, :], out,
+                                     np.ones((1, len(out)), dtype=bool))[0]
+            for k in map(int, out[empty]):
+                self.known.pop(k, None)
+                self._has[k] = False
         new = near & ~was
         upd = near & (~has | np.any(vel != kv, axis=1) | ~was)
         events = [{"kind": EventKind.DETECT, "obstacle": int(k)} for k in np.flatnonzero(new)]
@@ -318,6 +347,8 @@ class _World:
                                    stopped_since=stopped if not np.any(v) else None)
             self._has[k] = True
             self._kv[k] = v
+            self._kq[k] = pos[k]
+            self._kt[k] = t
         self.in_view.clear()
         self.in_view.update(map(int, np.flatnonzero(near)))
         self._iv[:] = near
