@@ -38,9 +38,10 @@ from .decision import Decision, _pt
 from .escape import _escape
 from .kinds import DecisionKind, EventKind
 from .route import Route, Sensed
+from .second import SecondPrediction
 
 __all__ = ["Strategy", "GwacStrategy", "SteerStrategy", "STRATEGIES", "STEER_BUFFER",
-           "STEER_ESCAPE", "STEER_EVADE_NEAR", "make_strategy"]
+           "STEER_ESCAPE", "STEER_EVADE_NEAR", "STEER_SECOND", "make_strategy"]
 
 #: the clearance buffer of the ``gwac`` strategy's steering in a crowd
 #: (:class:`~gwac.online.vo.VOStrategy`'s ``buffer`` options): of the free velocities, one
@@ -66,6 +67,13 @@ STEER_EVADE_NEAR = 0.5
 #: (docs/online.md#crowds). The fan keeps one velocity and then stands; the way may turn
 #: and change speed, and keeps the margin for 2 s under the prediction.
 STEER_ESCAPE = True
+
+#: whether the ``gwac`` strategy's steering predicts some people twice
+#: (:class:`gwac.online.second.SecondPrediction`, default settings): those whose mean
+#: velocity over the last 1.2 s has predicted them better than their sensed velocity kept
+#: (jittering walkers) are also predicted at that mean, and the steering -- its velocity
+#: choice and its way out -- keeps clear of both predictions (docs/online.md#crowds)
+STEER_SECOND = True
 
 
 @runtime_checkable
@@ -116,7 +124,9 @@ class GwacStrategy:
     in the next 0.5 s give up some progress). Before that fan evade, the steering searches a
     way out in space and time that keeps every margin for 2 s under the prediction
     (:data:`STEER_ESCAPE`, the W/A C rules' last resort, :mod:`gwac.online.escape`) and
-    drives its first sensing period when it finds one. A ``crowd`` event
+    drives its first sensing period when it finds one. People whose mean velocity over the
+    last 1.2 s has predicted them better than their sensed velocity are predicted both ways
+    (:data:`STEER_SECOND`). A ``crowd`` event
     is logged when it starts steering (``steering: true``, with the number ``sensed`` in
     range) and when it goes back to W/A C (first replanning, when the steering left the
     route's next vertex behind a static obstacle). The paper's scenes have at most 8 moving
@@ -141,6 +151,9 @@ class GwacStrategy:
     escape : bool, optional
         Whether the steering's evade searches a way out first (default
         :data:`STEER_ESCAPE`, True; False: the fan alone, as up to 0.9.2).
+    second : bool, optional
+        Whether the steering predicts jittering people twice (default :data:`STEER_SECOND`,
+        True; False: the sensed velocity only, as up to 0.10.0).
 
     Examples
     --------
@@ -160,7 +173,7 @@ class GwacStrategy:
 
     def __init__(self, ctx: DynamicContext, crowd: int | None | str = "context",
                  foresight: float | None = None, buffer: float | None = None,
-                 escape: bool | None = None):
+                 escape: bool | None = None, second: bool | None = None):
         if crowd == "context":
             crowd = ctx.crowd
         try:
@@ -171,6 +184,8 @@ class GwacStrategy:
         self.foresight = foresight
         self.buffer = STEER_BUFFER["buffer"] if buffer is None else buffer
         self.escape = STEER_ESCAPE if escape is None else bool(escape)
+        use = STEER_SECOND if second is None else bool(second)
+        self._second = SecondPrediction() if use and self.crowd is not None else None
         self._escaping = None  # (obstacle,) of the way out driven last (None: none)
         self._steer = None
         self.steering = False
@@ -227,6 +242,10 @@ class GwacStrategy:
         crowd = self.crowd
         if t <= 0.0:
             self.steering = False
+            if self._second is not None:
+                self._second.reset()
+        # the second predictions, made at every decision so that no sensing is missed
+        extra = self._second.extra(known) if self._second is not None else []
         n = (self.in_range(t, route.points[0], known)
              if crowd is not None and (self.steering or len(known) >= crowd) else 0)
         steer = crowd is not None and n >= crowd
@@ -238,10 +257,11 @@ class GwacStrategy:
             was = self._escaping
             if was:  # a fan evade after a way logs its event, whatever the obstacle
                 vo._state = None
-            d = vo.decide(t, route, known)
+            both = [*known, *extra] if extra else known
+            d = vo.decide(t, route, both)
             self._escaping = None
             if self.escape and d.kind is DecisionKind.EVADE:
-                d = self._way_out(t, d, known, was)
+                d = self._way_out(t, d, both, was)
             d.steering = True
         else:
             self._escaping = None

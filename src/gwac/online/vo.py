@@ -230,6 +230,7 @@ class VOStrategy:
         self._Rb = np.zeros(0)  # the same, of the shapes grown by ``buffer``
         self._Rs = np.zeros(0)  # the same, of the shapes grown by ``slack``
         self._known_key: tuple | None = None
+        self._polygons: dict[int, tuple] = {}  # id(shape) -> (shape, polygon), for _clearance
         self._known_arr: tuple | None = None
         self._state: tuple | None = None
         self._fast_until = -math.inf
@@ -729,9 +730,20 @@ class VOStrategy:
         a = pos[None, :] - (q + u * (t - ts)[:, None])
         b = a + (v[None, :] - u) * self.horizon
         lines = shapely.linestrings(np.stack([a, b], axis=1))
-        shapes = np.asarray([shapely.Polygon(np.asarray(ob.shape, float)) for ob in known],
-                            dtype=object)
+        shapes = np.asarray([self._polygon(ob.shape) for ob in known], dtype=object)
         return float(np.min(shapely.distance(lines, shapes)))
+
+    def _polygon(self, shape):
+        """The shapely polygon of a raw shape, made once per shape array."""
+        got = self._polygons.get(id(shape))
+        if got is None or got[0] is not shape:
+            import shapely
+
+            if len(self._polygons) > 4096:
+                self._polygons.clear()
+            got = self._polygons[id(shape)] = (shape,
+                                               shapely.Polygon(np.asarray(shape, float)))
+        return got[1]
 
     def _moving_kind(self, t: float, s: float, free: bool) -> DecisionKind:
         """``evade`` without a free candidate; ``accelerate`` from a move faster than cruise
