@@ -47,7 +47,8 @@ def _reference(history: list[Sensed], window=1.2, lead=1.2, decay=0.7, min_dv=0.
         n += 1
     last = history[-1]
     vm = mean(history, last.t)
-    if n < 2 or not em < ek or vm is None or np.hypot(*(vm - last.v)) < min_dv:
+    if (n < 2 or not em < ek or last.stopped or vm is None or not np.any(vm)
+            or np.hypot(*(vm - last.v)) < min_dv):
         return None
     return vm
 
@@ -110,6 +111,25 @@ def test_jitter_gets_a_second_prediction_and_a_turn_does_not():
         q = q + 0.4 * v
     sp.reset()
     assert sp._people == {}
+
+
+def test_no_second_prediction_for_a_person_standing_or_starting_off():
+    # walks with jitter (a second prediction), stops: none while it stands (its mean
+    # would be a walker going on from where it stands); starts off after 2.4 s or more
+    # of standing: its mean is zero, none either (it would be a person standing, and the
+    # steering replans round people standing)
+    rng = np.random.default_rng(0)
+    p = np.column_stack([0.4 * np.arange(16), rng.normal(0.0, 0.03, 16)])
+    sp = SecondPrediction()
+    for k in range(15):
+        walking = sp.extra([Sensed(0, 0.4 * k, p[k], (p[k + 1] - p[k]) / 0.4, SQ)])
+    assert len(walking) == 1 and walking[0].v[0] > 0.9
+    stand = Sensed(0, 6.0, p[15].copy(), np.zeros(2), SQ, stopped_since=6.0)
+    assert sp.extra([stand]) == [] and sp.extra([stand]) == []
+    off = Sensed(0, 10.0, p[15].copy(), np.array([1.0, 0.0]), SQ)
+    assert sp.extra([off]) == []
+    # and the plain reference agrees
+    assert _reference([*sp._people[0].history]) is None
 
 
 def _benchmark_scene(seed: int, name: str):

@@ -1,8 +1,8 @@
 """A second prediction of the sensed people, for the crowd steering.
 
 The robot predicts every sensed obstacle by its last sensed velocity, kept (:class:`Sensed`).
-Pedestrians' recorded positions jitter: the velocity of one 0.4 s leg is the mean of the
-next leg's only on average, so for a person walking with jitter the velocity kept
+Pedestrians' recorded positions jitter: the velocity of one 0.4 s leg is the person's
+walking velocity only on average, so for a person walking with jitter the velocity kept
 predicts worse than the person's mean velocity over the last second or so, while for one
 who turns or stops it predicts better. :class:`SecondPrediction` tells the two kinds
 apart by what each prediction would have said: at every new sensing of a person it scores
@@ -10,13 +10,22 @@ both predictions made ``lead`` seconds before (the velocity then kept, and the m
 over the ``window`` seconds before then) against where the person is now. For the people whose
 mean velocity has predicted better (squared errors summed, each earlier one weighed
 ``decay`` times less per sensing, at least two scored), it gives a second :class:`Sensed`
-of the same person: the same place and sensing time, its mean velocity over the last
-``window`` seconds. The ``gwac`` strategy's steering keeps clear of both predictions
-(:data:`gwac.online.strategy.STEER_SECOND`).
+of the same person: the same place and sensing time, its mean velocity over the
+``window`` seconds before that sensing. The ``gwac`` strategy's steering keeps clear of both
+predictions (:data:`gwac.online.strategy.STEER_SECOND`). A person sensed standing (velocity
+zero: a stop is sensed, not guessed), or one whose mean velocity is zero (just starting off
+after a stop), gets none: the second prediction would be a walker where someone stands, or
+a person standing where someone walks off, and the steering treats people standing still as
+such (it replans round them when they block its way).
 
-The positions of the past come from the robot's own sensings (what it believed then: a
-straight leg between two sensings is exact while the person is in view), so nothing
-outside what the robot sensed is used.
+A second prediction is made at a sensing and kept while that sensing is the person's last
+(a person walking straight on is not sensed anew); one of a person out of view is kept like
+its first prediction, and is not forgotten when its own predicted place comes into view
+empty.
+
+The positions of the past come from the robot's own sensings: between two sensings of a
+person, where the robot predicted it (its sensed velocity kept), so nothing outside what the
+robot sensed is used.
 
 Examples
 --------
@@ -170,13 +179,14 @@ class SecondPrediction:
                 p = people[ob.index] = _Person()
             if not p.history or p.history[-1] is not ob:
                 self._record(p, ob)
-            if p.scored < 2 or not p.mean < p.kept:
+            if p.scored < 2 or not p.mean < p.kept or ob.stopped:
                 continue
             if p.made_for is ob:
                 out.append(p.made)
                 continue
             vm = self._mean(p.history, ob.t)
-            if vm is None or math.hypot(vm[0] - ob.v[0], vm[1] - ob.v[1]) < self.min_dv:
+            if (vm is None or vm == (0.0, 0.0)
+                    or math.hypot(vm[0] - ob.v[0], vm[1] - ob.v[1]) < self.min_dv):
                 continue
             p.made_for, p.made = ob, Sensed(ob.index, ob.t, ob.q, np.array(vm), ob.shape)
             out.append(p.made)

@@ -69,10 +69,11 @@ STEER_EVADE_NEAR = 0.5
 STEER_ESCAPE = True
 
 #: whether the ``gwac`` strategy's steering predicts some people twice
-#: (:class:`gwac.online.second.SecondPrediction`, default settings): those whose mean
-#: velocity over the last 1.2 s has predicted them better than their sensed velocity kept
-#: (jittering walkers) are also predicted at that mean, and the steering -- its velocity
-#: choice and its way out -- keeps clear of both predictions (docs/online.md#crowds)
+#: (:class:`gwac.online.second.SecondPrediction`, default settings): those for whom, 1.2 s
+#: ahead, their mean velocity over 1.2 s has predicted better than their sensed velocity
+#: kept (jittering walkers; not people standing) are also predicted at their mean velocity
+#: over the 1.2 s before their last sensing, and the steering -- its velocity choice and its
+#: way out -- keeps clear of both predictions (docs/online.md#crowds)
 STEER_SECOND = True
 
 
@@ -124,8 +125,8 @@ class GwacStrategy:
     in the next 0.5 s give up some progress). Before that fan evade, the steering searches a
     way out in space and time that keeps every margin for 2 s under the prediction
     (:data:`STEER_ESCAPE`, the W/A C rules' last resort, :mod:`gwac.online.escape`) and
-    drives its first sensing period when it finds one. People whose mean velocity over the
-    last 1.2 s has predicted them better than their sensed velocity are predicted both ways
+    drives its first sensing period when it finds one. People whose mean velocity (over
+    1.2 s) has predicted them better than their sensed velocity are predicted both ways
     (:data:`STEER_SECOND`). A ``crowd`` event
     is logged when it starts steering (``steering: true``, with the number ``sensed`` in
     range) and when it goes back to W/A C (first replanning, when the steering left the
@@ -153,7 +154,7 @@ class GwacStrategy:
         :data:`STEER_ESCAPE`, True; False: the fan alone, as up to 0.9.2).
     second : bool, optional
         Whether the steering predicts jittering people twice (default :data:`STEER_SECOND`,
-        True; False: the sensed velocity only, as up to 0.10.0).
+        True; False: the sensed velocity only, as the steering of 0.10.0 did).
 
     Examples
     --------
@@ -187,6 +188,7 @@ class GwacStrategy:
         use = STEER_SECOND if second is None else bool(second)
         self._second = SecondPrediction() if use and self.crowd is not None else None
         self._escaping = None  # (obstacle,) of the way out driven last (None: none)
+        self._range_arrays = None  # in_range's arrays, kept apart from the steering's cache
         self._steer = None
         self.steering = False
         if foresight is not None or buffer is not None:
@@ -210,7 +212,13 @@ class GwacStrategy:
         """
         if not known:
             return 0
-        _, q, u, ts, _ = self._steering()._arrays(known)
+        key = tuple(map(id, known))
+        if self._range_arrays is None or self._range_arrays[0] != key:
+            q = np.array([ob.q for ob in known], dtype=float).reshape(-1, 2)
+            u = np.array([ob.v for ob in known], dtype=float).reshape(-1, 2)
+            ts = np.fromiter((ob.t for ob in known), dtype=float, count=len(known))
+            self._range_arrays = (key, q, u, ts, list(known))  # keeps the ids alive
+        _, q, u, ts, _ = self._range_arrays
         p = q + u * (t - ts)[:, None] - np.asarray(pos, dtype=float)
         return int(np.count_nonzero(np.hypot(p[:, 0], p[:, 1]) <= self.ctx.sensor_range))
 

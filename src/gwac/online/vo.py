@@ -230,8 +230,8 @@ class VOStrategy:
         self._Rb = np.zeros(0)  # the same, of the shapes grown by ``buffer``
         self._Rs = np.zeros(0)  # the same, of the shapes grown by ``slack``
         self._known_key: tuple | None = None
-        self._polygons: dict[int, tuple] = {}  # id(shape) -> (shape, polygon), for _clearance
         self._known_arr: tuple | None = None
+        self._polygons: dict[int, tuple] = {}  # id(shape) -> (shape, polygon), for _clearance
         self._state: tuple | None = None
         self._fast_until = -math.inf
         self._v_last = np.zeros(2)
