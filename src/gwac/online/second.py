@@ -119,9 +119,12 @@ class SecondPrediction:
         """Forget everything (a new run)."""
         self._people: dict[int, _Person] = {}
 
-    def _mean(self, history: list[Sensed], s: float) -> tuple[float, float] | None:
-        """The mean velocity over the ``window`` seconds before ``s``, or None."""
-        a, b = _at(history, s), _at(history, s - self.window)
+    def _mean(self, history: list[Sensed], s: float,
+              a: Sensed | None = None) -> tuple[float, float] | None:
+        """The mean velocity over the ``window`` seconds before ``s``, or None (``a``: the
+        sensing in force at ``s``, when known)."""
+        a = _at(history, s) if a is None else a
+        b = _at(history, s - self.window)
         if a is None or b is None:
             return None
         w = self.window
@@ -139,7 +142,7 @@ class SecondPrediction:
         past = _at(before, s)
         if past is None:
             return
-        vm = self._mean(before, s)
+        vm = self._mean(before, s, past)
         if vm is None:
             return
         kx, ky = _position(past, ob.t)

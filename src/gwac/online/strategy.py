@@ -188,7 +188,6 @@ class GwacStrategy:
         use = STEER_SECOND if second is None else bool(second)
         self._second = SecondPrediction() if use and self.crowd is not None else None
         self._escaping = None  # (obstacle,) of the way out driven last (None: none)
-        self._range_arrays = None  # in_range's arrays, kept apart from the steering's cache
         self._steer = None
         self.steering = False
         if foresight is not None or buffer is not None:
@@ -212,13 +211,7 @@ class GwacStrategy:
         """
         if not known:
             return 0
-        key = tuple(map(id, known))
-        if self._range_arrays is None or self._range_arrays[0] != key:
-            q = np.array([ob.q for ob in known], dtype=float).reshape(-1, 2)
-            u = np.array([ob.v for ob in known], dtype=float).reshape(-1, 2)
-            ts = np.fromiter((ob.t for ob in known), dtype=float, count=len(known))
-            self._range_arrays = (key, q, u, ts, list(known))  # keeps the ids alive
-        _, q, u, ts, _ = self._range_arrays
+        _, q, u, ts, _ = self._steering()._arrays(known)
         p = q + u * (t - ts)[:, None] - np.asarray(pos, dtype=float)
         return int(np.count_nonzero(np.hypot(p[:, 0], p[:, 1]) <= self.ctx.sensor_range))
 

@@ -229,8 +229,7 @@ class VOStrategy:
         self._R = np.zeros(0)
         self._Rb = np.zeros(0)  # the same, of the shapes grown by ``buffer``
         self._Rs = np.zeros(0)  # the same, of the shapes grown by ``slack``
-        self._known_key: tuple | None = None
-        self._known_arr: tuple | None = None
+        self._known_arrs: dict[tuple, tuple] = {}  # the last two lists' arrays (_arrays)
         self._polygons: dict[int, tuple] = {}  # id(shape) -> (shape, polygon), for _clearance
         self._state: tuple | None = None
         self._fast_until = -math.inf
@@ -300,17 +299,21 @@ class VOStrategy:
 
     def _arrays(self, known: list[Sensed]):
         """(index, reference point, velocity, sensing time, table row) of the sensed
-        obstacles; rebuilt only when ``known`` holds other objects than last time."""
+        obstacles; rebuilt only when ``known`` holds other objects than both of the last two
+        lists built (the ``gwac`` strategy counts the people in range in one list and steers
+        among them and their second predictions in another)."""
         key = tuple(map(id, known))
-        if key != self._known_key:
+        got = self._known_arrs.get(key)
+        if got is None:
             idx = np.fromiter((ob.index for ob in known), dtype=np.int64, count=len(known))
             q = np.array([ob.q for ob in known], dtype=float).reshape(-1, 2)
             v = np.array([ob.v for ob in known], dtype=float).reshape(-1, 2)
             ts = np.fromiter((ob.t for ob in known), dtype=float, count=len(known))
             rows = self._hull_rows(known)
-            self._known_key = key
-            self._known_arr = (idx, q, v, ts, rows, list(known))  # keeps the ids alive
-        return self._known_arr[:5]
+            if len(self._known_arrs) >= 2:
+                del self._known_arrs[next(iter(self._known_arrs))]  # the older one
+            got = self._known_arrs[key] = (idx, q, v, ts, rows, list(known))  # ids kept alive
+        return got[:5]
 
     def _within_reach(self, t: float, pos: np.ndarray, known: list[Sensed], H: float,
                       grown: str | None = None):
