@@ -161,7 +161,7 @@ def escape_path(ctx: DynamicContext, t0: float, pos, known: list[Sensed],
         return None
     vp = max((b.speed for b in known), default=0.0)
     margin, tol = ctx.margin, ctx.tol
-    need = margin + extra + tol + 0.5 * (vmax + vp) * dt
+    need = _need(ctx, vp, dt, extra)
     steps = min(steps, MAX_STEPS)  # (a shorter horizon for very short periods)
     cell = 0.5 * step  # moves: to the 8 neighbours and 2 cells along the axes
     q0 = np.array([b.position(t0) for b in known]).reshape(-1, 2)
@@ -226,6 +226,13 @@ def escape_path(ctx: DynamicContext, t0: float, pos, known: list[Sensed],
     if done < steps:
         return None
     return _trace(sets, size, X, Y, pos, t0, dt, r_cells, pos if target is None else target)
+
+
+def _need(ctx: DynamicContext, v_ob: float, dt: float, extra: float = 0.0) -> float:
+    """The distance a free cell centre keeps from every predicted hull in steps of ``dt``
+    (see the module): the margin (plus ``extra``) and ``tol``, and half a step of the
+    closing speed (``max_speed`` plus ``v_ob``, the fastest sensed speed)."""
+    return ctx.margin + extra + ctx.tol + 0.5 * (ctx.max_speed + v_ob) * dt
 
 
 def _pack(cells: np.ndarray) -> np.ndarray:
@@ -445,7 +452,7 @@ def _stencils_fit(ctx: DynamicContext, known: list[Sensed], substeps: int) -> bo
     stencil in them would cost more memory and time than a decision may."""
     cell = 0.5 * ctx.max_speed * ctx.period / substeps
     v_ob = max((b.speed for b in known), default=0.0)
-    need = ctx.margin + ctx.tol + 0.5 * (ctx.max_speed + v_ob) * ctx.period / substeps
+    need = _need(ctx, v_ob, ctx.period / substeps)
     widest = max((_radius(b.shape) for b in known), default=0.0) + need
     return cell > 0.0 and 2.0 * widest / cell <= 4 * MAX_STEPS + 5
 
