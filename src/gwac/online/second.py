@@ -87,8 +87,8 @@ class _Person:
         self.history: list[Sensed] = []
         self.kept = self.mean = 0.0  # decayed sums of squared errors
         self.scored = 0
-        self.made_for: Sensed | None = None
-        self.made: Sensed | None = None
+        self.made_for: Sensed | None = None  # the sensing the second prediction was made for
+        self.made: Sensed | None = None  # (None: that sensing gets none)
 
 
 class SecondPrediction:
@@ -184,13 +184,12 @@ class SecondPrediction:
                 self._record(p, ob)
             if p.scored < 2 or not p.mean < p.kept or ob.stopped:
                 continue
-            if p.made_for is ob:
+            if p.made_for is not ob:  # (all that decides changes with a new sensing only)
+                vm = self._mean(p.history, ob.t)
+                p.made_for, p.made = ob, (
+                    None if (vm is None or vm == (0.0, 0.0)
+                             or math.hypot(vm[0] - ob.v[0], vm[1] - ob.v[1]) < self.min_dv)
+                    else Sensed(ob.index, ob.t, ob.q, np.array(vm), ob.shape))
+            if p.made is not None:
                 out.append(p.made)
-                continue
-            vm = self._mean(p.history, ob.t)
-            if (vm is None or vm == (0.0, 0.0)
-                    or math.hypot(vm[0] - ob.v[0], vm[1] - ob.v[1]) < self.min_dv):
-                continue
-            p.made_for, p.made = ob, Sensed(ob.index, ob.t, ob.q, np.array(vm), ob.shape)
-            out.append(p.made)
         return out

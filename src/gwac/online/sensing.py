@@ -321,18 +321,16 @@ class _World:
         near = self._near(np.asarray(robot_xy, dtype=float)[None, :], pos, exists, ks)[0]
         pos, vel, exists = pos[0], vel[0], exists[0]
         was, has, kv = self._mirrors()  # read before they are updated below
-        # in view at the last sensing and gone now: the robot sees it vanish, forgets it
-        for k in map(int, np.flatnonzero(was & ~near & ~exists)):
+        # forgotten: in view at the last sensing and gone now (the robot sees it vanish), or
+        # known, out of view, and its predicted place in view (the robot sees it empty)
+        forget = was & ~near & ~exists
+        out = np.flatnonzero(self._has & ~near & ~forget)
+        if len(out):
+            forget[out[self._seen_empty(ts, np.asarray(robot_xy, dtype=float)[None, :], out,
+                                        np.ones((1, len(out)), dtype=bool))[0]]] = True
+        for k in map(int, np.flatnonzero(forget)):
             self.known.pop(k, None)
             self._has[k] = False
-        # known, out of view, and its predicted place in view: the robot sees it empty
-        out = np.flatnonzero(self._has & ~near)
-        if len(out):
-            empty = self._seen_empty(ts, np.asarray(robot_xy, dtype=float)[None, :], out,
-                                     np.ones((1, len(out)), dtype=bool))[0]
-            for k in map(int, out[empty]):
-                self.known.pop(k, None)
-                self._has[k] = False
         new = near & ~was
         upd = near & (~has | np.any(vel != kv, axis=1) | ~was)
         events = [{"kind": EventKind.DETECT, "obstacle": int(k)} for k in np.flatnonzero(new)]
