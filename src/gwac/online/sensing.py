@@ -320,7 +320,7 @@ class _World:
         pos, vel, exists = self._states(ts, ks)
         near = self._near(np.asarray(robot_xy, dtype=float)[None, :], pos, exists, ks)[0]
         pos, vel, exists = pos[0], vel[0], exists[0]
-        was, has, kv = self._mirrors()  # read before they are updated below
+        was, has, kv = self._mirrors()  # the arrays themselves: has sees the forgetting below
         # forgotten: in view at the last sensing and gone now (the robot sees it vanish), or
         # known, out of view, and its predicted place in view (the robot sees it empty)
         forget = was & ~near & ~exists
