@@ -683,6 +683,17 @@ def cmd_bench_report(args) -> int:
     return EXIT_OK
 
 
+def cmd_bench_export(args) -> int:
+    from .bench.export import export_ompl
+
+    files = export_ompl(args.results, args.out, cost=args.cost)
+    if not files:
+        raise _Fail(f"{args.results}: holds no experiments")
+    _echo(args, f"wrote {len(files)} databases to {args.out} (one per scene, OMPL's status "
+                f"numbers, best_cost from {args.cost})")
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``gwac`` (exposed for documentation and tests)."""
     parser = _Parser(
@@ -860,6 +871,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--metric", action="append", metavar="NAME",
                    help="a metric to show (repeatable; default: the usual ones the database "
                         "has)")
+    p.add_argument("--quiet", action="store_true", help="print nothing but errors")
+
+    p = bench.add_parser("export", help="one database per scene in OMPL's own conventions "
+                                        "(for tools such as ompl_benchmark_plotter)",
+                         description="one database per scene (experiment) of a results "
+                                     "database, in OMPL's own conventions: status numbered as "
+                                     "OMPL's PlannerStatus (6: exact solution), "
+                                     "solution_length, best_cost in runs and progress")
+    p.set_defaults(func=cmd_bench_export)
+    p.add_argument("results", metavar="RESULTS.db", help="the results database")
+    p.add_argument("--out", required=True, metavar="DIR",
+                   help="the folder of the databases (DIR/SCENE.db)")
+    p.add_argument("--cost", default="path_length", metavar="COLUMN",
+                   help="the runs column that gives best_cost (default path_length; e.g. "
+                        "arrival_time for on-line strategies)")
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
 
     p = add("demo", cmd_demo,

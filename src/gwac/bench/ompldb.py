@@ -1,7 +1,8 @@
 """The results database of ``gwac bench``: SQLite in OMPL's benchmark layout.
 
 The tables are those that OMPL's ``scripts/ompl_benchmark_statistics.py`` creates (and that
-Planner Arena reads; ompl-benchmark-plotter 0.1.0 does not run, see docs/bench.md):
+Planner Arena reads; tools that want OMPL's own status numbers and ``best_cost`` read
+the per-scene copies of :func:`gwac.bench.export.export_ompl`):
 ``experiments`` (one row per scene),
 ``plannerConfigs`` (one row per planner or strategy with its settings), ``runs`` (one row per
 run: ``experimentid``, ``plannerid`` and one typed column per metric, added when first
@@ -468,25 +469,30 @@ class BenchmarkDB:
         ``totaltime`` (sum of its runs' ``time``), make OMPL's two views
         (``bestPlannerConfigsPerExperiment``, ``bestPlannerConfigs``, as the script's
         ``computeViews``) and commit."""
-        self.conn.execute("""UPDATE experiments SET
-            runcount = COALESCE((SELECT MAX(c) FROM (SELECT COUNT(*) AS c FROM runs
-                WHERE runs.experimentid = experiments.id GROUP BY plannerid)), 0),
-            totaltime = COALESCE((SELECT SUM(time) FROM runs
-                WHERE runs.experimentid = experiments.id), 0.0)""")
-        s0 = ("SELECT plannerid, plannerConfigs.name AS plannerName, experimentid, solved, "
-              "time AS total_time FROM plannerConfigs INNER JOIN experiments INNER JOIN runs "
-              "ON plannerConfigs.id=runs.plannerid AND experiments.id=runs.experimentid")
-        s1 = (f"SELECT plannerid, plannerName, experimentid, AVG(solved) AS avg_solved, "
-              f"AVG(total_time) AS avg_total_time FROM ({s0}) GROUP BY plannerid, experimentid")
-        s2 = (f"SELECT plannerid, experimentid, MIN(avg_solved) AS avg_solved, avg_total_time "
-              f"FROM ({s1}) GROUP BY plannerName, experimentid ORDER BY avg_solved DESC, "
-              f"avg_total_time ASC")
-        self.conn.execute("DROP VIEW IF EXISTS bestPlannerConfigsPerExperiment")
-        self.conn.execute(f"CREATE VIEW bestPlannerConfigsPerExperiment AS {s2}")
-        s1 = (f"SELECT plannerid, plannerName, AVG(solved) AS avg_solved, "
-              f"AVG(total_time) AS avg_total_time FROM ({s0}) GROUP BY plannerid")
-        s2 = (f"SELECT plannerid, MIN(avg_solved) AS avg_solved, avg_total_time FROM ({s1}) "
-              f"GROUP BY plannerName ORDER BY avg_solved DESC, avg_total_time ASC")
-        self.conn.execute("DROP VIEW IF EXISTS bestPlannerConfigs")
-        self.conn.execute(f"CREATE VIEW bestPlannerConfigs AS {s2}")
+        _finish(self.conn)
         self.conn.commit()
+
+
+def _finish(conn: sqlite3.Connection) -> None:
+    """:meth:`BenchmarkDB.finish` on a connection (without the commit)."""
+    conn.execute("""UPDATE experiments SET
+        runcount = COALESCE((SELECT MAX(c) FROM (SELECT COUNT(*) AS c FROM runs
+            WHERE runs.experimentid = experiments.id GROUP BY plannerid)), 0),
+        totaltime = COALESCE((SELECT SUM(time) FROM runs
+            WHERE runs.experimentid = experiments.id), 0.0)""")
+    s0 = ("SELECT plannerid, plannerConfigs.name AS plannerName, experimentid, solved, "
+          "time AS total_time FROM plannerConfigs INNER JOIN experiments INNER JOIN runs "
+          "ON plannerConfigs.id=runs.plannerid AND experiments.id=runs.experimentid")
+    s1 = (f"SELECT plannerid, plannerName, experimentid, AVG(solved) AS avg_solved, "
+          f"AVG(total_time) AS avg_total_time FROM ({s0}) GROUP BY plannerid, experimentid")
+    s2 = (f"SELECT plannerid, experimentid, MIN(avg_solved) AS avg_solved, avg_total_time "
+          f"FROM ({s1}) GROUP BY plannerName, experimentid ORDER BY avg_solved DESC, "
+          f"avg_total_time ASC")
+    conn.execute("DROP VIEW IF EXISTS bestPlannerConfigsPerExperiment")
+    conn.execute(f"CREATE VIEW bestPlannerConfigsPerExperiment AS {s2}")
+    s1 = (f"SELECT plannerid, plannerName, AVG(solved) AS avg_solved, "
+          f"AVG(total_time) AS avg_total_time FROM ({s0}) GROUP BY plannerid")
+    s2 = (f"SELECT plannerid, MIN(avg_solved) AS avg_solved, avg_total_time FROM ({s1}) "
+          f"GROUP BY plannerName ORDER BY avg_solved DESC, avg_total_time ASC")
+    conn.execute("DROP VIEW IF EXISTS bestPlannerConfigs")
+    conn.execute(f"CREATE VIEW bestPlannerConfigs AS {s2}")
