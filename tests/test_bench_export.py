@@ -20,13 +20,13 @@ from gwac.bench.runner import execute_run
 from gwac.cli import main
 from gwac.errors import OptionError
 
-RNG = np.random.default_rng(20261217)
 NAMES = ("env1-s0", "env1/s1", "env1_s1", "maps: room 2")  # two that read alike as files
 
 
 def _fill(path):
     """Random runs of two planners in four experiments, every status word, some progress
     rows and one more enum; returns the progress rows written."""
+    rng = np.random.default_rng(20261217)
     progress = []
     with BenchmarkDB(path) as db:
         db.add_enum("stopped", ("generations", "stall", "budget"))
@@ -34,19 +34,21 @@ def _fill(path):
         db.add_planner("unused", {"planner": "unused"})
         for k, name in enumerate(NAMES):
             e = db.add_experiment(name, timelimit=10.0, properties={"scene_kind": f"kind{k % 2}"})
-            for j in range(int(RNG.integers(3, 8))):
-                word = str(RNG.choice(BENCH_STATUSES))
+            for j in range(int(rng.integers(3, 8))):
+                word = str(rng.choice(BENCH_STATUSES))
                 solved = word in ("ok", "reached")
-                values = {"time": float(RNG.lognormal(-3.0, 1.0)), "solved": solved,
+                values = {"time": float(rng.lognormal(-3.0, 1.0)), "solved": solved,
                           "status": word, "scene": name,
-                          "path_length": float(RNG.uniform(10, 50)) if solved or
-                          RNG.random() < 0.3 else math.nan,
-                          "arrival_time": float(RNG.uniform(5, 20)) if RNG.random() < 0.7
+                          "path_length": float(rng.uniform(10, 50)) if solved or
+                          rng.random() < 0.3 else math.nan,
+                          "arrival_time": float(rng.uniform(5, 20)) if rng.random() < 0.7
                           else math.nan,
-                          "stopped": str(RNG.choice(["generations", "stall", "budget"]))}
+                          "stopped": str(rng.choice(["generations", "stall", "budget"]))}
                 rid = db.add_run(e, pids[j % 2], f"{name}/{j}", values)
-                if RNG.random() < 0.3:
-                    samples = [{"time": 0.001 * (i + 1), "iterations": i} for i in range(3)]
+                if rng.random() < 0.3:  # progress before, at and after the run's time
+                    t = values["time"]
+                    samples = [{"time": t * f, "iterations": i}
+                               for i, f in enumerate((0.5, 1.0, 1.5))]
                     db.add_progress(rid, samples)
                     progress += [(rid, s["time"], s["iterations"]) for s in samples]
         db.finish()
@@ -81,6 +83,7 @@ def test_every_cell_is_the_results_databases_or_its_ompl_counterpart(exported):
     src = sqlite3.connect(src_path)
     words = [w for (w,) in src.execute(
         "SELECT description FROM enums WHERE name = 'status' ORDER BY value")]
+    seen_before = seen_after = 0  # progress rows of solved runs before / after their time
     for f in files:
         con = sqlite3.connect(f)
         (exp,) = _rows(con, "SELECT * FROM experiments")
@@ -111,13 +114,21 @@ def test_every_cell_is_the_results_databases_or_its_ompl_counterpart(exported):
         for rid, t, it in progress:
             if rid in ids:
                 assert prog[(rid, t)]["iterations"] == it
-        costs = {(k, p["best_cost"]) for k, p in prog.items() if p["best_cost"] is not None}
-        assert costs == {((r["id"], r["time"]), r["best_cost"]) for r in runs
-                         if r["best_cost"] is not None}
+        by_id = {r["id"]: r for r in runs}
+        for (rid, t), p in prog.items():  # the cost from the run's time on, none before
+            r = by_id[rid]
+            late = r["best_cost"] is not None and t >= r["time"]
+            assert p["best_cost"] == (r["best_cost"] if late else None)
+        assert all((r["id"], r["time"]) in prog for r in runs if r["best_cost"] is not None)
+        seen_before += sum(by_id[rid]["best_cost"] is not None and t < by_id[rid]["time"]
+                           for rid, t in prog)
+        seen_after += sum(by_id[rid]["best_cost"] is not None and t > by_id[rid]["time"]
+                          for rid, t in prog)
         assert con.execute("SELECT COUNT(*) FROM bestPlannerConfigsPerExperiment").fetchone()[0] \
             == len(pids)
         con.close()
     src.close()
+    assert seen_before and seen_after  # the data had both
 
 
 def test_the_queries_of_ompl_benchmark_plotter_find_the_costs(exported):
@@ -188,7 +199,7 @@ def test_the_command_and_its_one_line_errors(tmp_path):
     assert rc == 2 and len(err.strip().splitlines()) == 1 and "no.db" in err
     (tmp_path / "file").write_text("")
     rc, _, err = _cli("bench", "export", str(tmp_path / "r.db"), "--out", str(tmp_path / "file"))
-    assert rc == 2 and len(err.strip().splitlines()) == 1 and "cannot make the folder" in err
+    assert rc == 2 and len(err.strip().splitlines()) == 1 and "cannot export" in err
     with BenchmarkDB(tmp_path / "empty.db") as db:
         db.finish()
     rc, _, err = _cli("bench", "export", str(tmp_path / "empty.db"), "--out", str(tmp_path / "e"))
@@ -210,4 +221,82 @@ def test_real_runs_export_as_exact_solutions(tmp_path):
                        "plannerConfigs.id ORDER BY runs.id").fetchall()
     assert [r[:3] for r in rows] == [("gwac-exact", 6, "ok"), ("simulate-gwac", 6, "reached")]
     assert all(r[3] == r[4] > 0 for r in rows)
+    con.close()
+
+
+def _small(path, **values):
+    with BenchmarkDB(path) as db:
+        e = db.add_experiment("env1-s0", timelimit=10.0)
+        p = db.add_planner("alpha", {"planner": "alpha"})
+        db.add_run(e, p, "a", {"time": 0.5, "solved": True, "status": "ok",
+                               "path_length": 12.0, **values})
+        db.finish()
+
+
+def test_odd_but_valid_databases_export(tmp_path):
+    """Column names that need quoting, a status number the enum does not name, a NULL one,
+    a file name that a URI would misread, and a solved run without a path length."""
+    src = tmp_path / "r#1%41?.db"
+    _small(src)
+    con = sqlite3.connect(src)
+    con.execute('ALTER TABLE runs ADD "a b" REAL')
+    con.execute('ALTER TABLE runs ADD "order" INTEGER')
+    con.execute('ALTER TABLE experiments ADD "scene kind" TEXT')
+    con.execute('ALTER TABLE progress ADD "best cost" REAL')
+    con.execute('UPDATE runs SET "a b" = 1.5, "order" = 3')
+    con.execute('UPDATE experiments SET "scene kind" = \'env1\'')
+    con.execute("INSERT INTO runs (experimentid, plannerid, run_key, status, solved, time) "
+                "VALUES (1, 1, 'b', 99, 1, 0.1), (1, 1, 'c', NULL, 0, 0.2)")
+    con.commit()
+    con.close()
+    (f,) = export_ompl(src, tmp_path / "o", cost="PATH_LENGTH")
+    con = sqlite3.connect(f)
+    assert con.execute('SELECT "a b", "order", status, gwac_status, best_cost FROM runs '
+                       "ORDER BY id").fetchall() == [(1.5, 3, 6, "ok", 12.0),
+                                                     (None, None, 0, None, None),
+                                                     (None, None, 0, None, None)]
+    assert con.execute('SELECT "scene kind" FROM experiments').fetchall() == [("env1",)]
+    con.close()
+
+
+def test_what_is_refused_in_one_line(tmp_path):
+    _small(tmp_path / "env1-s0.db")
+    with pytest.raises(OptionError, match="is the results database itself"):
+        export_ompl(tmp_path / "env1-s0.db", tmp_path)  # would replace its own source
+    assert (tmp_path / "env1-s0.db").is_file()
+    con = sqlite3.connect(tmp_path / "env1-s0.db")
+    assert con.execute("SELECT COUNT(*) FROM runs").fetchone() == (1,)
+    con.execute("INSERT INTO enums VALUES ('status', 99, 'teleported')")  # a newer gwac's
+    con.commit()
+    con.close()
+    with pytest.raises(OptionError, match="status words this gwac does not know: teleported"):
+        export_ompl(tmp_path / "env1-s0.db", tmp_path / "o")
+    bare = tmp_path / "bare.db"  # OMPL's tables, a runs table without time and solved
+    con = sqlite3.connect(bare)
+    con.executescript("CREATE TABLE experiments (id INTEGER PRIMARY KEY, name TEXT);"
+                      "CREATE TABLE plannerConfigs (id INTEGER PRIMARY KEY, name TEXT, "
+                      "settings TEXT);"
+                      "CREATE TABLE runs (id INTEGER PRIMARY KEY, experimentid INTEGER, "
+                      "plannerid INTEGER, status INTEGER);"
+                      "CREATE TABLE progress (runid INTEGER, time REAL);"
+                      "CREATE TABLE enums (name TEXT, value INTEGER, description TEXT);"
+                      "INSERT INTO enums VALUES ('status', 0, 'ok')")
+    con.close()
+    with pytest.raises(OptionError, match=r"no runs\.solved, runs\.time\)"):
+        export_ompl(bare, tmp_path / "o")
+    (tmp_path / "o2").mkdir()
+    (tmp_path / "o2" / "env1-s0.db").mkdir()  # a folder where the file goes
+    _small(tmp_path / "fresh.db")
+    with pytest.raises(OptionError, match="cannot export"):
+        export_ompl(tmp_path / "fresh.db", tmp_path / "o2")
+    assert [p.name for p in (tmp_path / "o2").iterdir()] == ["env1-s0.db"]  # no leftovers
+
+
+def test_an_existing_file_is_replaced(tmp_path):
+    _small(tmp_path / "r.db")
+    (tmp_path / "o").mkdir()
+    (tmp_path / "o" / "env1-s0.db").write_text("old")
+    (f,) = export_ompl(tmp_path / "r.db", tmp_path / "o")
+    con = sqlite3.connect(f)
+    assert con.execute("SELECT gwac_status FROM runs").fetchall() == [("ok",)]
     con.close()

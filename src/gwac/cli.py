@@ -689,8 +689,8 @@ def cmd_bench_export(args) -> int:
     files = export_ompl(args.results, args.out, cost=args.cost)
     if not files:
         raise _Fail(f"{args.results}: holds no experiments")
-    _echo(args, f"wrote {len(files)} databases to {args.out} (one per scene, OMPL's status "
-                f"numbers, best_cost from {args.cost})")
+    _echo(args, f"wrote {len(files)} database{'s' if len(files) > 1 else ''} to {args.out} "
+                f"(one per scene, OMPL's status numbers, best_cost from {args.cost})")
     return EXIT_OK
 
 

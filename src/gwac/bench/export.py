@@ -5,7 +5,7 @@ A results database of ``gwac bench run`` holds one ``experiments`` row per scene
 its ``status`` words its own way (:data:`gwac.bench.ompldb.BENCH_STATUSES`) and names the
 length of a path ``path_length``. Planner Arena reads it as it is. Tools that plot one
 experiment per database and look for the columns that OMPL's planners write
-(``solution_length``, ``best_cost`` in ``runs`` and ``progress``, ``status`` 6 for an exact
+(``best_cost`` in ``progress``; ``solution_length`` of the runs with ``status`` 6, an exact
 solution; ompl_benchmark_plotter is one, docs/bench.md) read the databases that
 :func:`export_ompl` writes: one per experiment (scene), each a complete database in OMPL's
 layout with
@@ -15,10 +15,12 @@ layout with
   to the other);
 * ``solution_length``: the run's ``path_length`` (OMPL's name for it);
 * ``best_cost``: the cost (a column of the run, ``path_length`` by default) of a solved
-  run, NULL otherwise, in ``runs`` and as one ``progress`` row at the run's ``time`` (a
-  planner of gwac finds its path once: the cost does not improve over the run);
+  run, NULL otherwise, in ``runs`` and in ``progress``: a row at the run's ``time``, and on
+  the run's own later ``progress`` rows (a planner of gwac finds its path once: the cost
+  does not improve over the run);
 * every other column, the ``plannerConfigs`` rows of the experiment's runs, the other
-  ``enums`` and OMPL's two views, as in the results database.
+  ``enums`` and OMPL's two views, as in the results database (columns of its own named
+  ``gwac_status``, ``solution_length`` or ``best_cost`` are replaced).
 
 Examples
 --------
@@ -45,12 +47,15 @@ Examples
 from __future__ import annotations
 
 import math
+import os
 import re
 import sqlite3
+import tempfile
 from pathlib import Path
 
 from ..errors import OptionError
-from .ompldb import _OMPL_SCHEMA, BENCH_STATUSES, _finish
+from .ompldb import _FIXED, _OMPL_SCHEMA, BENCH_STATUSES, _finish
+from .results import NUMERIC_TYPES, _columns, open_readonly
 
 __all__ = ["OMPL_STATUSES", "TO_OMPL", "export_ompl"]
 
@@ -68,29 +73,36 @@ OMPL_STATUSES = ("Unknown status", "Invalid start", "Invalid goal", "Unrecognize
 #: ``timeout_s`` and a run stopped at its limit (``time_limit``) a timeout, as OMPL calls a
 #: planner that failed to find a solution (4); a planner that raised or whose process died a
 #: crash (7); a peer's path that gwac refused (``invalid_path``) an abort (8, "did not find a
-#: solution for some other reason"); ``skipped`` unknown (0)
+#: solution for some other reason"); ``skipped`` unknown (0). A run without a status word
+#: (NULL, or a number the database's enum does not name) is unknown (0) too.
 TO_OMPL = {"ok": 6, "no_path": 9, "infeasible": 4, "invalid_start": 1, "invalid_goal": 2,
            "reached": 6, "blocked": 9, "timeout": 4, "time_limit": 4, "error": 7,
            "crashed": 7, "skipped": 0, "invalid_path": 8}
 assert set(TO_OMPL) == set(BENCH_STATUSES)
 
+#: The columns of ``runs`` that the export writes itself.
+_ADDED = {"gwac_status": "TEXT", "solution_length": "REAL", "best_cost": "REAL"}
 _UNSAFE = re.compile(r"[^A-Za-z0-9._-]+")
+_NAME_MAX = 200  # characters of a file's name before ``-k`` and ``.db``
+
+
+def _q(name: str) -> str:
+    """An SQL identifier, quoted (a foreign database's column names may be anything)."""
+    return '"' + str(name).replace('"', '""') + '"'
 
 
 def _file_name(name: str, taken: set[str]) -> str:
     """A file name for an experiment: its name with anything but letters, digits, ``.``,
-    ``_`` and ``-`` as ``_``, made unique with ``-2``, ``-3``, ..."""
-    base = _UNSAFE.sub("_", name).strip("._") or "experiment"
+    ``_`` and ``-`` as ``_``, leading and trailing ``.`` and ``_`` dropped (``experiment``
+    when nothing is left), at most 200 characters, made unique (ignoring case, as some file
+    systems do) with ``-2``, ``-3``, ..."""
+    base = (_UNSAFE.sub("_", name).strip("._") or "experiment")[:_NAME_MAX]
     got, k = base, 1
     while got.lower() in taken:
         k += 1
         got = f"{base}-{k}"
     taken.add(got.lower())
     return got
-
-
-def _columns(con: sqlite3.Connection, table: str) -> list[tuple[str, str]]:
-    return [(r[1], r[2]) for r in con.execute(f"PRAGMA table_info({table})")]
 
 
 def export_ompl(results: str | Path, out: str | Path, cost: str = "path_length") -> list[Path]:
@@ -102,12 +114,12 @@ def export_ompl(results: str | Path, out: str | Path, cost: str = "path_length")
     results : str or Path
         A results database of ``gwac bench run`` (opened read-only).
     out : str or Path
-        The folder (made if missing); its files are ``<experiment name>.db`` (characters
-        other than letters, digits, ``.``, ``_`` and ``-`` written ``_``); an existing file
-        of that name is replaced.
+        The folder (made if missing); its files are ``<experiment name>.db`` (see
+        :func:`_file_name`). A file of that name is replaced (each is written beside it
+        first, then moved into place); other files are left as they are.
     cost : str, optional
-        The ``runs`` column that gives ``best_cost`` (default ``path_length``; e.g.
-        ``arrival_time`` to compare on-line strategies).
+        The numeric ``runs`` column that gives ``best_cost`` (default ``path_length``; e.g.
+        ``arrival_time`` to compare on-line strategies; case as SQLite's, ignored).
 
     Returns
     -------
@@ -118,134 +130,151 @@ def export_ompl(results: str | Path, out: str | Path, cost: str = "path_length")
     Raises
     ------
     OptionError
-        A missing file or one that is not a results database of gwac (no ``status`` words
-        of :data:`~gwac.bench.ompldb.BENCH_STATUSES`), ``cost`` that is not a numeric
-        column of its runs, or an ``out`` that cannot be made a folder (one line).
+        One line naming the file: a missing file, or one that is not a results database of
+        gwac (no ``runs`` with ``status``, ``solved`` and ``time``, no status words of
+        :data:`~gwac.bench.ompldb.BENCH_STATUSES`, words this gwac does not know), ``cost``
+        that is not a numeric column of its runs, an output file that would be the results
+        database itself, or an ``out`` or file that cannot be written (``cannot export``).
     """
     results = Path(results)
-    if not results.is_file():
-        raise OptionError(f"{results}: no such results database")
+    src = open_readonly(results)
     try:
-        src = sqlite3.connect(f"file:{results}?mode=ro", uri=True)
-        run_cols = _columns(src, "runs")
-        words = [w for (w,) in src.execute(
-            "SELECT description FROM enums WHERE name = 'status' ORDER BY value")]
-        experiments = src.execute("SELECT * FROM experiments ORDER BY id").fetchall()
+        return _export(src, results, Path(out), cost)
     except sqlite3.DatabaseError as exc:
         raise OptionError(f"{results}: not a results database ({exc})") from None
-    names = [c for c, _ in run_cols]
-    if "status" not in names or tuple(words) != BENCH_STATUSES[:len(words)] or not words:
-        src.close()
-        raise OptionError(f"{results}: not a results database of gwac bench run (its runs "
-                          f"have no status words of gwac's)")
-    if not experiments:
-        src.close()
-        return []
-    kinds = dict(run_cols)
-    if cost not in kinds or kinds[cost].upper() not in ("REAL", "INTEGER"):
-        numeric = [c for c, k in run_cols if k.upper() in ("REAL", "INTEGER")
-                   and c not in ("id", "experimentid", "plannerid")]
-        src.close()
-        raise OptionError(f"--cost: {cost!r} is not a numeric column of {results}'s runs "
-                          f"(it has: {', '.join(numeric)})")
-    out = Path(out)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        src.close()
-        raise OptionError(f"{out}: cannot make the folder ({exc.strerror or exc})") from None
-    exp_cols = [c for c, _ in _columns(src, "experiments")]
-    exp_extra = [(c, k) for c, k in _columns(src, "experiments")
-                 if c not in _BASE_EXPERIMENT]
-    taken: set[str] = set()
-    written = []
-    try:
-        for row in experiments:
-            exp = dict(zip(exp_cols, row, strict=True))
-            path = out / f"{_file_name(str(exp['name']), taken)}.db"
-            path.unlink(missing_ok=True)
-            _write_one(src, path, exp, exp_extra, run_cols, words, cost)
-            written.append(path)
     finally:
         src.close()
-    return written
 
 
-_BASE_EXPERIMENT = ("id", "name", "totaltime", "timelimit", "memorylimit", "runcount",
-                    "version", "hostname", "cpuinfo", "date", "seed", "setup")
-_ADDED = {"gwac_status": "TEXT", "solution_length": "REAL", "best_cost": "REAL"}
+def _export(src: sqlite3.Connection, results: Path, out: Path, cost: str) -> list[Path]:
+    tables = {t: _columns(src, t) for t in ("experiments", "plannerConfigs", "runs",
+                                            "progress", "enums")}
+    runs = tables["runs"]
+    low = {c.lower(): c for c in runs}
+    need = {"experiments": ("id", "name"), "plannerConfigs": ("id", "name", "settings"),
+            "runs": ("id", "experimentid", "plannerid", "status", "solved", "time"),
+            "progress": ("runid", "time"), "enums": ("name", "value", "description")}
+    missing = [t for t, cols in tables.items() if not cols] + [
+        f"{t}.{c}" for t, cs in need.items() if tables[t] for c in cs
+        if c not in {k.lower() for k in tables[t]}]
+    if missing:
+        raise OptionError(f"{results}: not a results database of gwac bench run (no "
+                          f"{', '.join(missing)})")
+    words = dict(src.execute("SELECT value, description FROM enums WHERE name = 'status'"))
+    if not words or words.get(0) != BENCH_STATUSES[0]:
+        raise OptionError(f"{results}: not a results database of gwac bench run (its status "
+                          f"enum is not gwac's)")
+    unknown = sorted(set(words.values()) - set(TO_OMPL))
+    if unknown:
+        raise OptionError(f"{results}: status words this gwac does not know: "
+                          f"{', '.join(unknown)} (written by a newer gwac?)")
+    experiments = src.execute("SELECT * FROM experiments ORDER BY id").fetchall()
+    if not experiments:
+        return []
+    key = low.get(cost.lower())
+    if key is None or runs[key] not in NUMERIC_TYPES:
+        numeric = [c for c, k in runs.items() if k in NUMERIC_TYPES
+                   and c.lower() not in _FIXED["runs"]]
+        raise OptionError(f"--cost: {cost!r} is not a numeric column of {results}'s runs "
+                          f"(it has: {', '.join(numeric) or 'none'})")
+    exp_cols = list(tables["experiments"])
+    names = [dict(zip(exp_cols, row, strict=True)) for row in experiments]
+    taken: set[str] = set()
+    targets = [out / f"{_file_name(str(e['name']), taken)}.db" for e in names]
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        src_file = results.resolve()
+        for path in targets:
+            if path.exists() and os.path.samefile(path, src_file):
+                raise OptionError(f"{path}: is the results database itself (export into "
+                                  f"another folder)")
+        for exp, path in zip(names, targets, strict=True):
+            fd, tmp = tempfile.mkstemp(suffix=".db.part", dir=out)
+            os.close(fd)
+            try:
+                _write_one(src, Path(tmp), exp, tables, low, words, key)
+                os.replace(tmp, path)
+            finally:
+                Path(tmp).unlink(missing_ok=True)
+    except (OSError, sqlite3.OperationalError) as exc:
+        where = getattr(exc, "filename", None) or out
+        raise OptionError(f"{where}: cannot export ({getattr(exc, 'strerror', None) or exc})") \
+            from None
+    return targets
 
 
-def _write_one(src: sqlite3.Connection, path: Path, exp: dict, exp_extra, run_cols, words,
-               cost: str) -> None:
+def _write_one(src: sqlite3.Connection, path: Path, exp: dict, tables: dict, low: dict,
+               words: dict, cost: str) -> None:
     """One experiment of ``src`` (its row ``exp``) and its runs as the database ``path``."""
     dst = sqlite3.connect(path)
     try:
         dst.executescript(_OMPL_SCHEMA)
-        for c, k in exp_extra:
-            dst.execute(f"ALTER TABLE experiments ADD {c} {k}")
+        for c, k in tables["experiments"].items():
+            if c.lower() not in _FIXED["experiments"]:
+                dst.execute(f"ALTER TABLE experiments ADD {_q(c)} {k}")
         cols = list(exp)
-        dst.execute(f"INSERT INTO experiments ({', '.join(cols)}) VALUES "
+        dst.execute(f"INSERT INTO experiments ({', '.join(map(_q, cols))}) VALUES "
                     f"({', '.join('?' * len(cols))})", [exp[c] for c in cols])
         eid = exp["id"]
-        for pid, name, settings in src.execute(
-                "SELECT id, name, settings FROM plannerConfigs WHERE id IN "
-                "(SELECT plannerid FROM runs WHERE experimentid = ?) ORDER BY id", (eid,)):
-            dst.execute("INSERT INTO plannerConfigs VALUES (?, ?, ?)", (pid, name, settings))
-        fixed = {"id", "experimentid", "plannerid"}
-        have = {c.lower() for c, _ in run_cols}
-        for c, k in run_cols:
-            if c not in fixed:
-                dst.execute(f"ALTER TABLE runs ADD {c} {k}")
+        for row in src.execute("SELECT id, name, settings FROM plannerConfigs WHERE id IN "
+                               "(SELECT plannerid FROM runs WHERE experimentid = ?) "
+                               "ORDER BY id", (eid,)):
+            dst.execute("INSERT INTO plannerConfigs VALUES (?, ?, ?)", row)
+        # runs: every column of the results database, status renumbered, three more
+        keep = [c for c in tables["runs"] if c.lower() not in _ADDED]
+        for c in keep:
+            if c.lower() not in _FIXED["runs"]:
+                dst.execute(f"ALTER TABLE runs ADD {_q(c)} {tables['runs'][c]}")
         for c, k in _ADDED.items():
-            if c not in have:
-                dst.execute(f"ALTER TABLE runs ADD {c} {k}")
-        names = [c for c, _ in run_cols]
-        at = {c: i for i, c in enumerate(names)}
-        rows = src.execute(f"SELECT {', '.join(names)} FROM runs WHERE experimentid = ? "
-                           f"ORDER BY id", (eid,)).fetchall()
-        out_cols = names + [c for c in _ADDED if c not in have]
-        progress = []
-        for r in rows:
+            dst.execute(f"ALTER TABLE runs ADD {c} {k}")
+        at = {c: i for i, c in enumerate(keep)}
+        st, solved, t_col = at[low["status"]], at[low["solved"]], at[low["time"]]
+        length = at.get(low.get("path_length", ""))
+        out_cols = ", ".join([*map(_q, keep), *_ADDED])
+        marks = ", ".join("?" * (len(keep) + len(_ADDED)))
+        best_at = []
+        for r in src.execute(f"SELECT {', '.join(map(_q, keep))} FROM runs WHERE "
+                             f"experimentid = ? ORDER BY id", (eid,)):
             r = list(r)
-            word = words[r[at["status"]]] if r[at["status"]] is not None else None
-            r[at["status"]] = TO_OMPL.get(word, 0) if word is not None else None
-            value = r[at[cost]]
-            solved = bool(r[at["solved"]]) if "solved" in at else False
-            best = float(value) if solved and value is not None and \
-                math.isfinite(float(value)) else None
-            added = {"gwac_status": word,
-                     "solution_length": r[at["path_length"]] if "path_length" in at else None,
-                     "best_cost": best}
-            for c in _ADDED:
-                if c in at:
-                    r[at[c]] = added[c]
-            r += [added[c] for c in _ADDED if c not in have]
-            dst.execute(f"INSERT INTO runs ({', '.join(out_cols)}) VALUES "
-                        f"({', '.join('?' * len(out_cols))})", r)
-            if best is not None and r[at["time"]] is not None:
-                progress.append((r[at["id"]], float(r[at["time"]]), best))
-        # progress: the results database's own rows of these runs, then best_cost
-        prog_cols = [(c, k) for c, k in _columns(src, "progress") if c not in ("runid", "time")]
-        for c, k in [*prog_cols, *([("best_cost", "REAL")] if "best_cost" not in
-                                   {c for c, _ in prog_cols} else [])]:
-            dst.execute(f"ALTER TABLE progress ADD {c} {k}")
-        pnames = ["runid", "time", *(c for c, _ in prog_cols)]
-        for p in src.execute(f"SELECT {', '.join(pnames)} FROM progress WHERE runid IN "
+            word = words.get(r[st]) if isinstance(r[st], int) else None
+            r[st] = TO_OMPL.get(word, 0)
+            best = _number(r[at[cost]]) if r[solved] else None
+            dst.execute(f"INSERT INTO runs ({out_cols}) VALUES ({marks})",
+                        [*r, word, None if length is None else r[length], best])
+            if best is not None:
+                best_at.append((r[at[low["id"]]], _number(r[t_col]), best))
+        # progress: the runs' own rows, then best_cost at the run's time and on later rows
+        pcols = [c for c in tables["progress"] if c.lower() not in ("runid", "time",
+                                                                       "best_cost")]
+        for c in pcols:
+            dst.execute(f"ALTER TABLE progress ADD {_q(c)} {tables['progress'][c]}")
+        dst.execute("ALTER TABLE progress ADD best_cost REAL")
+        pnames = ", ".join(map(_q, ["runid", "time", *pcols]))
+        for p in src.execute(f"SELECT {pnames} FROM progress WHERE runid IN "
                              f"(SELECT id FROM runs WHERE experimentid = ?)", (eid,)):
-            dst.execute(f"INSERT INTO progress ({', '.join(pnames)}) VALUES "
-                        f"({', '.join('?' * len(pnames))})", p)
-        for runid, t, best in progress:
-            cur = dst.execute("UPDATE progress SET best_cost = ? WHERE runid = ? AND time = ?",
-                              (best, runid, t))
-            if cur.rowcount == 0:
-                dst.execute("INSERT INTO progress (runid, time, best_cost) VALUES (?, ?, ?)",
-                            (runid, t, best))
-        for name, value, description in src.execute(
-                "SELECT name, value, description FROM enums WHERE name != 'status'"):
-            dst.execute("INSERT INTO enums VALUES (?, ?, ?)", (name, value, description))
+            dst.execute(f"INSERT INTO progress ({pnames}) VALUES "
+                        f"({', '.join('?' * len(p))})", p)
+        for runid, t, best in best_at:
+            if t is None:
+                continue  # (no time to put the progress row at)
+            dst.execute("INSERT OR IGNORE INTO progress (runid, time) VALUES (?, ?)",
+                        (runid, t))
+            dst.execute("UPDATE progress SET best_cost = ? WHERE runid = ? AND time >= ?",
+                        (best, runid, t))
+        for row in src.execute("SELECT name, value, description FROM enums "
+                               "WHERE name != 'status'"):
+            dst.execute("INSERT INTO enums VALUES (?, ?, ?)", row)
         dst.executemany("INSERT INTO enums VALUES ('status', ?, ?)", enumerate(OMPL_STATUSES))
         _finish(dst)  # the experiment's totals and OMPL's views
         dst.commit()
     finally:
         dst.close()
+
+
+def _number(value) -> float | None:
+    """A finite number as a float, else None (text, NULL, NaN stored as text)."""
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        return None
+    return x if math.isfinite(x) else None

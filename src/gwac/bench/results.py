@@ -290,6 +290,22 @@ def _columns(conn: sqlite3.Connection, table: str) -> dict[str, str]:
     return {r[1]: (r[2] or "").upper() for r in conn.execute(f"PRAGMA table_info({table})")}
 
 
+#: Declared column types read as numbers (metrics).
+NUMERIC_TYPES = ("REAL", "INTEGER", "FLOAT", "DOUBLE", "INT")
+
+
+def open_readonly(path: str | Path) -> sqlite3.Connection:
+    """An existing SQLite file opened read-only (its path as a ``file:`` URI, so that ``#``,
+    ``?`` and ``%`` in it are the file's name), or an :class:`OptionError` naming it."""
+    path = Path(path)
+    if not path.is_file():
+        raise OptionError(f"{path}: no such results database")
+    try:
+        return sqlite3.connect(path.resolve().as_uri() + "?mode=ro", uri=True)
+    except sqlite3.Error as exc:
+        raise OptionError(f"{path}: cannot open ({exc})") from None
+
+
 def read_results(conn: sqlite3.Connection, source: str = "") -> BenchResults:
     """The runs of an open results database.
 
@@ -317,8 +333,7 @@ def read_results(conn: sqlite3.Connection, source: str = "") -> BenchResults:
     if _columns(conn, "enums"):
         statuses = {int(v): str(d) for v, d in conn.execute(
             "SELECT value, description FROM enums WHERE name = 'status'")}
-    numeric = ("REAL", "INTEGER", "FLOAT", "DOUBLE", "INT")
-    metrics = [c for c, t in cols.items() if c not in _KEYS and t in numeric]
+    metrics = [c for c, t in cols.items() if c not in _KEYS and t in NUMERIC_TYPES]
     texts = [c for c, t in cols.items() if c not in _KEYS
              and (t.upper() == "TEXT" or "CHAR" in t.upper())]
     names = list(cols)
@@ -359,12 +374,7 @@ def load_results(path: str | Path) -> BenchResults:
         A missing file, or one that is not a results database (one line naming it).
     """
     path = Path(path)
-    if not path.is_file():
-        raise OptionError(f"{path}: no such results database")
-    try:
-        conn = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
-    except sqlite3.Error as exc:
-        raise OptionError(f"{path}: cannot open ({exc})") from exc
+    conn = open_readonly(path)
     try:
         return read_results(conn, str(path))
     except sqlite3.DatabaseError as exc:
