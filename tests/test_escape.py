@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 from gwac.evaluation import audit
 from gwac.geometry.predicates import segments_free
 from gwac.online.context import DynamicContext
-from gwac.online.escape import escape_path
+from gwac.online.escape import ESCAPE_FINE_GRID, escape_path
 from gwac.online.route import Sensed
 from gwac.scenario import scenario_from_dict
 
@@ -58,24 +58,25 @@ TRIANGLE = [[0.01, 0.0], [-0.005, 0.008], [-0.005, -0.008]]
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.tuples(coords, coords), st.lists(closing, min_size=1, max_size=7), st.booleans(),
-       st.sampled_from([1, 2, 3, 4]))
-def test_every_way_out_keeps_the_margin_by_the_exact_audit(pos, people, wall, sub):
+       st.sampled_from([1, 2, 3, 4]), st.sampled_from([2.0, ESCAPE_FINE_GRID]))
+def test_every_way_out_keeps_the_margin_by_the_exact_audit(pos, people, wall, sub, grid):
     statics = [[[7.0, 2.0], [8.0, 2.0], [8.0, 10.0], [7.0, 10.0]]] if wall else []
     assume(not (wall and 6.4 <= pos[0] <= 8.6 and 1.4 <= pos[1] <= 10.6))
     obstacles = [((pos[0] + r * np.cos(a), pos[1] + r * np.sin(a)),
                   (-v * np.cos(a + e), -v * np.sin(a + e))) for a, r, v, e in people]
     scn = _scene(pos, obstacles, statics)
     ctx = DynamicContext.from_problem(scn)
-    way = escape_path(ctx, 0.0, pos, _known(scn), substeps=sub)
+    way = escape_path(ctx, 0.0, pos, _known(scn), substeps=sub, grid=grid)
     if way is not None:
         _check_way(scn, ctx, way, pos, sub)
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.floats(0.0, 2 * np.pi), st.floats(0.05, 0.6), st.floats(0.5, 2.0),
-       st.sampled_from([0.1, 0.5, 0.99]), st.sampled_from([1, 3, 4]))
+       st.sampled_from([0.1, 0.5, 0.99]), st.sampled_from([1, 3, 4]),
+       st.sampled_from([2.0, ESCAPE_FINE_GRID]))
 def test_ways_round_a_static_corner_stay_out_of_the_enlarged_obstacle(a, gap, speed, period,
-                                                                      sub):
+                                                                      sub, grid):
     # the robot just off a corner of a square (enlarged by 0.5), a person coming at it from
     # the open side: long steps between cell centres could cut the corner
     square = [[5.0, 5.0], [7.0, 5.0], [7.0, 7.0], [5.0, 7.0]]
@@ -84,7 +85,7 @@ def test_ways_round_a_static_corner_stay_out_of_the_enlarged_obstacle(a, gap, sp
     scn = _scene(tuple(c), [(tuple(q), tuple(-speed * np.array([np.cos(a), np.sin(a)])))],
                  [square], period=period)
     ctx = DynamicContext.from_problem(scn)
-    way = escape_path(ctx, 0.0, c, _known(scn), target=(6.0, 11.0), substeps=sub)
+    way = escape_path(ctx, 0.0, c, _known(scn), target=(6.0, 11.0), substeps=sub, grid=grid)
     if way is not None:
         _check_way(scn, ctx, way, c, sub)
 
@@ -92,8 +93,9 @@ def test_ways_round_a_static_corner_stay_out_of_the_enlarged_obstacle(a, gap, sp
 @settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.sampled_from([0.25, 0.5, 0.99]), st.floats(0.2, 2.0), st.floats(-0.3, 0.3),
        st.floats(0.5, 4.0), st.floats(0.5, 3.0), st.floats(-0.4, 0.4),
-       st.sampled_from([1, 2, 3, 4]))
-def test_long_steps_and_fast_small_people_keep_the_margin(period, vmax, dy, speed, d, e, sub):
+       st.sampled_from([1, 2, 3, 4]), st.sampled_from([2.0, ESCAPE_FINE_GRID]))
+def test_long_steps_and_fast_small_people_keep_the_margin(period, vmax, dy, speed, d, e, sub,
+                                                          grid):
     # a small person passing fast within a step of the robot: the bound between the steps
     # (and at the end of the first) is what keeps the margin here
     pos = (20.0, 20.0)
@@ -102,7 +104,7 @@ def test_long_steps_and_fast_small_people_keep_the_margin(period, vmax, dy, spee
     scn = _scene(pos, people, [], margin=0.2, period=period, max_speed=vmax,
                  shape=TRIANGLE, world=(0, 0, 40, 40), goal=(39.0, 39.0))
     ctx = DynamicContext.from_problem(scn)
-    way = escape_path(ctx, 0.0, pos, _known(scn), target=pos, substeps=sub)
+    way = escape_path(ctx, 0.0, pos, _known(scn), target=pos, substeps=sub, grid=grid)
     if way is not None:
         _check_way(scn, ctx, way, pos, sub)
 
@@ -266,10 +268,11 @@ def test_quarter_period_steps_find_the_narrow_way_that_period_steps_miss():
     assert ctx._escape_way[-1, 2] > 6.5
 
 
-def _reach_reference(first, free, steps, w, j0, j1, i0, i1, stencils, which, centres):
+def _reach_reference(first, free, steps, w, j0, j1, i0, i1, stencils, which, centres,
+                     r=None):
     """The search's reachable sets the plain way (scipy's binary dilation of each set within
-    its window, the free mask, the stencils cleared within the window), as gwac 0.9.2
-    computed them."""
+    its window by the disk of radius ``r`` cells, ``w`` by default, the free mask, the
+    stencils cleared within the window), as gwac 0.9.2 computed them."""
     from scipy import ndimage
 
     def clear_stencils(reach, j0, j1, i0, i1, stencils, which, cj, ci):
@@ -285,7 +288,7 @@ def _reach_reference(first, free, steps, w, j0, j1, i0, i1, stencils, which, cen
             reach &= ~mask
 
     offs = np.arange(-w, w + 1)
-    disk = np.hypot(*np.meshgrid(offs, offs)) <= w * (1 + 1e-12)
+    disk = np.hypot(*np.meshgrid(offs, offs)) <= (w if r is None else r) * (1 + 1e-12)
     size = first.shape[0]
     first = first.copy()  # the first step's set is cleared too
     cj, ci = centres(1)
@@ -309,10 +312,11 @@ def _reach_reference(first, free, steps, w, j0, j1, i0, i1, stencils, which, cen
 
 @settings(max_examples=80, deadline=None)
 @given(st.integers(20, 150), st.integers(1, 3), st.integers(2, 12), st.floats(0.0, 0.4),
-       st.integers(0, 6), st.integers(0, 2**32 - 1))
+       st.integers(0, 6), st.integers(0, 2**32 - 1), st.booleans())
 def test_the_compiled_reachable_sets_are_the_plain_dilation_cell_for_cell(size, w, steps,
                                                                          density, people,
-                                                                         seed):
+                                                                         seed, knight):
+    # knight: moves within sqrt(w**2 + 1) cells, as the fine grid's (2, 1) for w = 2
     from gwac.online._kernels import reach_sets
     from gwac.online.escape import _pack, _unpack
 
@@ -336,10 +340,11 @@ def test_the_compiled_reachable_sets_are_the_plain_dilation_cell_for_cell(size, 
         return (np.rint((Q[:, 1] - y00) / cell).astype(np.int64),
                 np.rint((Q[:, 0] - x00) / cell).astype(np.int64))
 
+    r = float(np.hypot(w, 1)) if knight else float(w)
     ref, n_ref = _reach_reference(first, free, steps, w, j0, j1, j0, j1, stencils, which,
-                                  centres)
+                                  centres, r)
     offs = np.arange(-w, w + 1)
-    disk = np.hypot(*np.meshgrid(offs, offs)) <= w * (1 + 1e-12)
+    disk = np.hypot(*np.meshgrid(offs, offs)) <= r * (1 + 1e-12)
     reach_of = np.array([np.max(np.flatnonzero(r)) - w if r.any() else -1 for r in disk])
     lower = np.arange(size)[None, :] < np.arange(size + 1)[:, None]
     sets, n = reach_sets(_pack(first), _pack(free), _pack(lower), steps, w, reach_of,
@@ -382,9 +387,10 @@ def test_the_exact_check_leaves_out_only_the_far_obstacles():
 
 
 @settings(max_examples=80, deadline=None)
-@given(st.integers(5, 140), st.integers(2, 10), st.floats(0.05, 0.9), st.integers(0, 2**32 - 1))
+@given(st.integers(5, 140), st.integers(2, 10), st.floats(0.05, 0.9), st.integers(0, 2**32 - 1),
+       st.sampled_from([2.0, float(np.sqrt(5.0))]))
 def test_the_compiled_trace_back_takes_the_cells_the_plain_one_took(size, steps, density,
-                                                                    seed):
+                                                                    seed, r):
     from gwac.online._kernels import trace_cells
     from gwac.online.escape import _pack
 
@@ -394,7 +400,7 @@ def test_the_compiled_trace_back_takes_the_cells_the_plain_one_took(size, steps,
     sets[-1][cur] = True
     for s in range(steps - 1):  # one cell at least in every window the plain loop reads
         sets[s][min(size - 1, cur[0] + 2), cur[1]] |= s % 3 == 0
-    w, r = 2, 2.0
+    w = 2  # (r: 2 cells a step, or the fine grid's sqrt(5))
     plain, c = [], cur
     for s in range(steps - 2, -1, -1):  # gwac 0.9.2's loop
         a0, b0 = max(0, c[0] - w), max(0, c[1] - w)
@@ -408,3 +414,45 @@ def test_the_compiled_trace_back_takes_the_cells_the_plain_one_took(size, steps,
         plain.append(c)
     got = trace_cells(_pack(sets), cur[0], cur[1], w, r)
     assert [tuple(map(int, x)) for x in got] == plain
+
+
+@pytest.mark.parametrize("gap, v", [(0.3, 1.8), (0.6, 1.8), (0.4, 1.7), (0.6, 1.9)])
+def test_the_fine_grid_outruns_along_a_diagonal_what_the_default_grid_cannot(gap, v):
+    # a 12 m bar sweeps at the robot along the diagonal at 1.7-1.9 m/s (top speed 2): on
+    # the default grid the robot makes 0.71 of its top speed along the diagonal and is
+    # caught within 2 s; the fine grid's makes 0.95 there (alternating (2, 1) and (1, 2))
+    u, n = np.array([1.0, 1.0]) / np.sqrt(2), np.array([1.0, -1.0]) / np.sqrt(2)
+    bar = [list(6 * n - 0.1 * u), list(6 * n + 0.1 * u), list(-6 * n + 0.1 * u),
+           list(-6 * n - 0.1 * u)]
+    pos = (6.0, 6.0)
+    q = np.array(pos) - u * (0.3 + 0.1 + gap)
+    scn = _scene(pos, [(tuple(q), tuple(v * u))], [], margin=0.3, shape=bar,
+                 world=(0, 0, 20, 20), goal=(19.0, 19.0))
+    ctx = DynamicContext.from_problem(scn)
+    assert escape_path(ctx, 0.0, pos, _known(scn), substeps=4) is None
+    way = escape_path(ctx, 0.0, pos, _known(scn), substeps=4, grid=ESCAPE_FINE_GRID)
+    assert way is not None
+    _check_way(scn, ctx, way, pos, 4)
+    assert np.dot(way[-1, 1:] - pos, u) > 3.0  # away along the diagonal
+    with pytest.raises(ValueError, match="grid: must be at least 2"):
+        escape_path(ctx, 0.0, pos, _known(scn), grid=1.5)
+
+
+def test_only_the_crowd_steerings_last_resort_searches_the_fine_grid():
+    from gwac.online.escape import _escape
+    from gwac.online.route import Route
+
+    # the bar of the test above, 6 m long: short enough for stencils that fit the grids of
+    # quarter periods (a 12 m one gets no quarter-period search from _escape)
+    u, n = np.array([1.0, 1.0]) / np.sqrt(2), np.array([1.0, -1.0]) / np.sqrt(2)
+    bar = [list(3 * n - 0.1 * u), list(3 * n + 0.1 * u), list(-3 * n + 0.1 * u),
+           list(-3 * n - 0.1 * u)]
+    pos = (6.0, 6.0)
+    scn = _scene(pos, [(tuple(np.array(pos) - u * 0.9), tuple(1.8 * u))], [], margin=0.3,
+                 shape=bar, world=(0, 0, 20, 20), goal=(19.0, 19.0))
+    ctx = DynamicContext.from_problem(scn)
+    route = Route([pos, (19.0, 19.0)])
+    assert _escape(ctx, 0.0, route, _known(scn), 0) is None  # W/A C's: the fan next
+    d = _escape(ctx, 0.0, route, _known(scn), 0, gate=False, fine_grid=True)
+    assert d is not None and d.kind == "evade"
+    _check_way(scn, ctx, ctx._escape_way, pos, 4)

@@ -16,6 +16,10 @@ and at least two sensing periods).
   cell is half a step (``max_speed * dt / 2``); in each step the robot moves straight from a
   cell centre to one of its 8 neighbours or to the centre two cells away along an axis (at
   most ``max_speed``; the first step, from where it really is, to any centre within a step).
+  Along the diagonals that robot makes only 0.71 of the top speed. With ``grid=sqrt(5)``
+  (:data:`ESCAPE_FINE_GRID`) the cell is a step over the square root of 5 and the moves
+  also go to the centres (2, 1) cells away: at least 0.89 of the top speed in every
+  direction.
 * A cell centre counts as free at a step when its distance to every predicted hull is at
   least ``margin + tol + (max_speed + v) * dt / 2`` (``v`` the fastest sensed speed): the
   distance between the robot and an obstacle changes by at most ``max_speed + v`` per second,
@@ -50,7 +54,9 @@ Without that, it searches a third time with the bare margin in quarter periods
 (:data:`ESCAPE_FINE_SUBSTEPS`; not when its stencils would be wider than its grid, as for a
 slow robot among long obstacles): the allowance for what happens between two checks shrinks
 with the step (at 5 m/s and a 0.1 s period, from 0.25 m plus the obstacles' share to a
-quarter of that), and narrower ways count.
+quarter of that), and narrower ways count. The crowd steering's evade (``fine_grid``)
+searches a fourth time when that fails too: the same, on the grid of
+:data:`ESCAPE_FINE_GRID`. W/A C's last resort does not (its runs are as before).
 """
 
 from __future__ import annotations
@@ -69,8 +75,8 @@ from .decision import Decision, _pt
 from .kinds import DecisionKind, EventKind
 from .route import Route, Sensed
 
-__all__ = ["ESCAPE_FINE_SUBSTEPS", "ESCAPE_HORIZON", "ESCAPE_MAX_NEAR", "ESCAPE_SPARE",
-           "escape_path"]
+__all__ = ["ESCAPE_FINE_GRID", "ESCAPE_FINE_SUBSTEPS", "ESCAPE_HORIZON", "ESCAPE_MAX_NEAR",
+           "ESCAPE_SPARE", "escape_path"]
 
 #: seconds a way out found by :func:`escape_path` keeps the margin for
 ESCAPE_HORIZON = 2.0
@@ -90,6 +96,12 @@ ESCAPE_MAX_NEAR = 12
 #: way fail (fewer when :data:`MAX_STEPS` would otherwise cut its horizon: 2 or 3 for periods
 #: of 0.05-0.099 s; none below 0.05 s, or when its stencils would be wider than its grid)
 ESCAPE_FINE_SUBSTEPS = 4
+#: steps per cell of the fourth search of the crowd steering's evade, run when the third
+#: fails (:func:`_escape` with ``fine_grid``): cells of a step over the square root of 5,
+#: moves to the centres within sqrt(5) cells, (2, 1) included, so that the searched robot
+#: makes at least 0.89 of its top speed in every direction (0.71 along the diagonals on
+#: the grid of the other searches, 2 cells a step)
+ESCAPE_FINE_GRID = math.sqrt(5.0)
 
 _HULLS: dict = {}
 _STENCILS: dict = {}
@@ -102,7 +114,7 @@ def _statics(ctx: DynamicContext) -> list[np.ndarray]:
 
 def escape_path(ctx: DynamicContext, t0: float, pos, known: list[Sensed],
                 horizon: float = ESCAPE_HORIZON, target=None,
-                extra: float = 0.0, substeps: int = 1) -> np.ndarray | None:
+                extra: float = 0.0, substeps: int = 1, grid: float = 2.0) -> np.ndarray | None:
     """A way that keeps the margin of every predicted obstacle for ``horizon`` seconds.
 
     Parameters
@@ -127,6 +139,10 @@ def escape_path(ctx: DynamicContext, t0: float, pos, known: list[Sensed],
         then played by ``margin + extra``).
     substeps : int, optional
         Time steps per sensing period (default 1): ``dt`` above is ``period / substeps``.
+    grid : float, optional
+        Cells per step (default 2: cells of half a step, moves to the 8 neighbours and 2
+        cells along the axes; :data:`ESCAPE_FINE_GRID` adds the (2, 1) moves). The moves
+        go to the centres within ``grid`` cells; at least 2, less than 3.
 
     Returns
     -------
@@ -163,7 +179,9 @@ def escape_path(ctx: DynamicContext, t0: float, pos, known: list[Sensed],
     margin, tol = ctx.margin, ctx.tol
     need = _need(ctx, vp, dt, extra)
     steps = min(steps, MAX_STEPS)  # (a shorter horizon for very short periods)
-    cell = 0.5 * step  # moves: to the 8 neighbours and 2 cells along the axes
+    if not 2.0 <= grid < 3.0:
+        raise ValueError(f"grid: must be at least 2 and less than 3, got {grid}")
+    cell = step / grid  # moves: to the centres within ``grid`` cells
     q0 = np.array([b.position(t0) for b in known]).reshape(-1, 2)
     rad = np.array([_radius(b.shape) for b in known])
     near = np.flatnonzero(np.hypot(*(q0 - pos).T) <= rad + need + (vmax + vp) * steps * dt
@@ -200,7 +218,7 @@ def escape_path(ctx: DynamicContext, t0: float, pos, known: list[Sensed],
     need_q = math.ceil(need / (0.125 * cell)) * 0.125 * cell
     stack, which = _stencil_stack([_stencil(b.shape, need_q, cell) for b in obs])
     Vo = np.array([b.v for b in obs], dtype=float).reshape(-1, 2)
-    r_cells = 2.0  # step / cell
+    r_cells = grid  # step / cell
     w = int(math.floor(r_cells))
     offs = np.arange(-w, w + 1)
     disk = np.hypot(*np.meshgrid(offs, offs)) <= r_cells * (1 + 1e-12)
@@ -446,11 +464,13 @@ def _within(known: list[Sensed], A: np.ndarray, B: np.ndarray, keep: float) -> l
     return [b for b, g, r in zip(known, gap, rad, strict=True) if g - r <= keep + 1e-6]
 
 
-def _stencils_fit(ctx: DynamicContext, known: list[Sensed], substeps: int) -> bool:
-    """Whether a search in ``substeps`` steps per period has stencils no wider than its grid
-    (``4 * MAX_STEPS + 5`` cells): a slow robot's cells are small, and a long obstacle's
-    stencil in them would cost more memory and time than a decision may."""
-    cell = 0.5 * ctx.max_speed * ctx.period / substeps
+def _stencils_fit(ctx: DynamicContext, known: list[Sensed], substeps: int,
+                  grid: float = 2.0) -> bool:
+    """Whether a search in ``substeps`` steps per period (``grid`` cells a step) has
+    stencils no wider than ``4 * MAX_STEPS + 5`` cells, the default grid's size: a slow
+    robot's cells are small, and a long obstacle's stencil in them would cost more memory
+    and time than a decision may."""
+    cell = ctx.max_speed * ctx.period / substeps / grid
     v_ob = max((b.speed for b in known), default=0.0)
     need = _need(ctx, v_ob, ctx.period / substeps)
     widest = max((_radius(b.shape) for b in known), default=0.0) + need
@@ -458,7 +478,7 @@ def _stencils_fit(ctx: DynamicContext, known: list[Sensed], substeps: int) -> bo
 
 
 def _escape(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
-            j: int | None, gate: bool = True) -> Decision | None:
+            j: int | None, gate: bool = True, fine_grid: bool = False) -> Decision | None:
     """The ``evade`` decision that drives the first sensing period of a way out (towards the
     route's next vertex; see the module), or None when there is none.
 
@@ -466,6 +486,8 @@ def _escape(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
     first search found it. With ``gate``, more than :data:`ESCAPE_MAX_NEAR` obstacles
     within the search's reach give no search (None: the fan); without it, the search runs
     among any number (the crowd steering's evade, :class:`gwac.online.strategy.GwacStrategy`).
+    With ``fine_grid``, a fourth search (quarter periods, the grid of
+    :data:`ESCAPE_FINE_GRID`) follows when the third finds nothing.
     """
     pos = route.points[0]
     nxt = route.points[1] if len(route.points) > 1 else pos
@@ -487,6 +509,10 @@ def _escape(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
         sub = min(ESCAPE_FINE_SUBSTEPS, int(MAX_STEPS * ctx.period / ESCAPE_HORIZON + 1e-9))
         if way is None and sub >= 2 and _stencils_fit(ctx, known, sub):
             way = escape_path(ctx, t0, pos, known, target=nxt, substeps=sub)
+            if way is None and fine_grid and \
+                    _stencils_fit(ctx, known, sub, ESCAPE_FINE_GRID):
+                way = escape_path(ctx, t0, pos, known, target=nxt, substeps=sub,
+                                  grid=ESCAPE_FINE_GRID)
     ctx._escape_way = way
     if way is None:
         return None

@@ -41,7 +41,8 @@ from .route import Route, Sensed
 from .second import SecondPrediction
 
 __all__ = ["Strategy", "GwacStrategy", "SteerStrategy", "STRATEGIES", "STEER_BUFFER",
-           "STEER_ESCAPE", "STEER_EVADE_NEAR", "STEER_SECOND", "make_strategy"]
+           "STEER_ESCAPE", "STEER_EVADE_NEAR", "STEER_FINE_GRID", "STEER_SECOND",
+           "make_strategy"]
 
 #: the clearance buffer of the ``gwac`` strategy's steering in a crowd
 #: (:class:`~gwac.online.vo.VOStrategy`'s ``buffer`` options): of the free velocities, one
@@ -67,6 +68,12 @@ STEER_EVADE_NEAR = 0.5
 #: (docs/online.md#crowds). The fan keeps one velocity and then stands; the way may turn
 #: and change speed, and keeps the margin for 2 s under the prediction.
 STEER_ESCAPE = True
+
+#: whether that way out, when its three searches find none, searches once more on a grid
+#: whose robot makes at least 0.89 of its top speed in every direction
+#: (:data:`gwac.online.escape.ESCAPE_FINE_GRID`; the other searches' robot makes 0.71 along
+#: the diagonals), in quarter periods (docs/online.md#crowds)
+STEER_FINE_GRID = True
 
 #: whether the ``gwac`` strategy's steering predicts some people twice
 #: (:class:`gwac.online.second.SecondPrediction`, default settings): those for whom, 1.2 s
@@ -284,7 +291,8 @@ class GwacStrategy:
         obstacle changes. A fan evade after a way always logs its own."""
         vo = self._steer
         route = vo.last["route"]
-        e = _escape(self.ctx, t, route, known, d.obstacle, gate=False)
+        e = _escape(self.ctx, t, route, known, d.obstacle, gate=False,
+                    fine_grid=STEER_FINE_GRID)
         if e is None:
             return d
         log = was != (d.obstacle,)
