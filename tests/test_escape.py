@@ -456,3 +456,56 @@ def test_only_the_crowd_steerings_last_resort_searches_the_fine_grid():
     d = _escape(ctx, 0.0, route, _known(scn), 0, gate=False, fine_grid=True)
     assert d is not None and d.kind == "evade"
     _check_way(scn, ctx, ctx._escape_way, pos, 4)
+
+
+def test_the_crowd_steering_asks_for_the_fine_grid_and_wac_does_not(monkeypatch):
+    # the bar of the test above, now faster than the robot: no velocity is free, the
+    # steering evades and its way out runs all four searches (none finds a way); W/A C's
+    # last resort, on the same scene without crowd steering, runs its three
+    import gwac.online.escape as escape
+    from gwac.online.decide import decide
+    from gwac.online.route import Route
+    from gwac.online.strategy import GwacStrategy
+
+    u, n = np.array([1.0, 1.0]) / np.sqrt(2), np.array([1.0, -1.0]) / np.sqrt(2)
+    bar = [list(3 * n - 0.1 * u), list(3 * n + 0.1 * u), list(-3 * n + 0.1 * u),
+           list(-3 * n - 0.1 * u)]
+    pos = (6.0, 6.0)
+    scn = _scene(pos, [(tuple(np.array(pos) - u * 0.9), tuple(2.2 * u))], [], margin=0.3,
+                 shape=bar, world=(0, 0, 20, 20), goal=(19.0, 19.0))
+    grids = []
+    search = escape.escape_path
+
+    def spy(*args, grid=2.0, **kwargs):
+        grids.append(grid)
+        return search(*args, grid=grid, **kwargs)
+
+    monkeypatch.setattr(escape, "escape_path", spy)
+    ctx = DynamicContext.from_problem(scn)
+    d = GwacStrategy(ctx, crowd=1).decide(0.0, Route([pos, (19.0, 19.0)]), _known(scn))
+    assert d.kind == "evade" and grids.count(ESCAPE_FINE_GRID) == 1 and len(grids) == 4
+    grids.clear()
+    ctx = DynamicContext.from_problem(scn)
+    decide(ctx, 0.0, Route([pos, (19.0, 19.0)]), _known(scn))
+    assert grids and ESCAPE_FINE_GRID not in grids
+
+
+def test_a_fine_grid_way_keeps_out_of_a_sharp_static_corner():
+    # a thin wedge (a 10 degree tip) enlarged by a small margin, the robot just off its tip
+    # and a person coming from the open side: a move between two centres free of the wedge
+    # must not cut across the tip on either grid
+    a = np.radians(5.0)
+    tip = np.array([8.0, 6.0])
+    wedge = [tip.tolist(), (tip + 4 * np.array([-np.cos(a), np.sin(a)])).tolist(),
+             (tip + 4 * np.array([-np.cos(a), -np.sin(a)])).tolist()]
+    for grid in (2.0, ESCAPE_FINE_GRID):
+        for y in (5.9, 6.0, 6.1):
+            pos = (8.4, y)
+            scn = _scene(pos, [((11.0, y), (-1.5, 0.0))], [wedge], margin=0.05,
+                         shape=[[-0.2, -0.2], [0.2, -0.2], [0.2, 0.2], [-0.2, 0.2]])
+            ctx = DynamicContext.from_problem(scn)
+            for sub in (1, 4):
+                way = escape_path(ctx, 0.0, pos, _known(scn), target=(4.0, y), substeps=sub,
+                                  grid=grid)
+                assert way is not None
+                _check_way(scn, ctx, way, pos, sub)

@@ -55,8 +55,10 @@ Without that, it searches a third time with the bare margin in quarter periods
 slow robot among long obstacles): the allowance for what happens between two checks shrinks
 with the step (at 5 m/s and a 0.1 s period, from 0.25 m plus the obstacles' share to a
 quarter of that), and narrower ways count. The crowd steering's evade (``fine_grid``)
-searches a fourth time when that fails too: the same, on the grid of
-:data:`ESCAPE_FINE_GRID`. W/A C's last resort does not (its runs are as before).
+searches a fourth time when that fails too: the same steps, on the grid of
+:data:`ESCAPE_FINE_GRID`. W/A C's last resort does not (where the robot never steers, its
+runs are as before; in a crowd scene it may keep to the rest of a way the steering found,
+checked again as any kept way is).
 """
 
 from __future__ import annotations
@@ -80,7 +82,7 @@ __all__ = ["ESCAPE_FINE_GRID", "ESCAPE_FINE_SUBSTEPS", "ESCAPE_HORIZON", "ESCAPE
 
 #: seconds a way out found by :func:`escape_path` keeps the margin for
 ESCAPE_HORIZON = 2.0
-#: most steps of a search (its grid is then at most ``4 * MAX_STEPS + 5`` cells across; with
+#: most steps of a search (its grid is then ``4 * MAX_STEPS + 3`` cells across; with
 #: a sensing period shorter than ``ESCAPE_HORIZON / MAX_STEPS`` the horizon is shorter)
 MAX_STEPS = 80
 #: sensing periods of closing speed (``period * (max_speed + the fastest sensed speed)``) of
@@ -96,11 +98,12 @@ ESCAPE_MAX_NEAR = 12
 #: way fail (fewer when :data:`MAX_STEPS` would otherwise cut its horizon: 2 or 3 for periods
 #: of 0.05-0.099 s; none below 0.05 s, or when its stencils would be wider than its grid)
 ESCAPE_FINE_SUBSTEPS = 4
-#: steps per cell of the fourth search of the crowd steering's evade, run when the third
+#: cells per step of the fourth search of the crowd steering's evade, run when the third
 #: fails (:func:`_escape` with ``fine_grid``): cells of a step over the square root of 5,
 #: moves to the centres within sqrt(5) cells, (2, 1) included, so that the searched robot
 #: makes at least 0.89 of its top speed in every direction (0.71 along the diagonals on
-#: the grid of the other searches, 2 cells a step)
+#: the grid of the other searches, 2 cells a step, but all of it along the axes, where the
+#: fine grid's makes 0.89: so it runs after the others, not instead of them)
 ESCAPE_FINE_GRID = math.sqrt(5.0)
 
 _HULLS: dict = {}
@@ -168,6 +171,8 @@ def escape_path(ctx: DynamicContext, t0: float, pos, known: list[Sensed],
     >>> way[0].tolist(), bool(np.isclose(way[-1, 0], 2.0))
     ([0.0, 5.0, 5.0], True)
     """
+    if not 2.0 <= grid < 3.0:
+        raise ValueError(f"grid: must be at least 2 and less than 3, got {grid}")
     pos = np.asarray(pos, dtype=float)
     dt = ctx.period / substeps
     steps = max(2 * substeps, int(math.ceil(horizon / dt - 1e-9)))
@@ -179,8 +184,6 @@ def escape_path(ctx: DynamicContext, t0: float, pos, known: list[Sensed],
     margin, tol = ctx.margin, ctx.tol
     need = _need(ctx, vp, dt, extra)
     steps = min(steps, MAX_STEPS)  # (a shorter horizon for very short periods)
-    if not 2.0 <= grid < 3.0:
-        raise ValueError(f"grid: must be at least 2 and less than 3, got {grid}")
     cell = step / grid  # moves: to the centres within ``grid`` cells
     q0 = np.array([b.position(t0) for b in known]).reshape(-1, 2)
     rad = np.array([_radius(b.shape) for b in known])
@@ -194,8 +197,9 @@ def escape_path(ctx: DynamicContext, t0: float, pos, known: list[Sensed],
         if math.dist(q, pos) < r + keep + tol and \
                 distance_to_convex(pos[None, :], h + q)[0] < keep:
             return None  # within a margin already: no certain way out from here
-    reach_m = steps * step
-    n = int(math.ceil(reach_m / cell)) + 1
+    r_cells = grid  # step / cell
+    w = int(math.floor(r_cells))
+    n = w * steps + 1  # a move changes each coordinate by at most w cells
     ax = np.arange(-n, n + 1) * cell
     X, Y = np.meshgrid(pos[0] + ax, pos[1] + ax)      # [iy, ix]
     x0, y0, x1, y1 = ctx.world
@@ -218,8 +222,6 @@ def escape_path(ctx: DynamicContext, t0: float, pos, known: list[Sensed],
     need_q = math.ceil(need / (0.125 * cell)) * 0.125 * cell
     stack, which = _stencil_stack([_stencil(b.shape, need_q, cell) for b in obs])
     Vo = np.array([b.v for b in obs], dtype=float).reshape(-1, 2)
-    r_cells = grid  # step / cell
-    w = int(math.floor(r_cells))
     offs = np.arange(-w, w + 1)
     disk = np.hypot(*np.meshgrid(offs, offs)) <= r_cells * (1 + 1e-12)
 
@@ -467,9 +469,9 @@ def _within(known: list[Sensed], A: np.ndarray, B: np.ndarray, keep: float) -> l
 def _stencils_fit(ctx: DynamicContext, known: list[Sensed], substeps: int,
                   grid: float = 2.0) -> bool:
     """Whether a search in ``substeps`` steps per period (``grid`` cells a step) has
-    stencils no wider than ``4 * MAX_STEPS + 5`` cells, the default grid's size: a slow
-    robot's cells are small, and a long obstacle's stencil in them would cost more memory
-    and time than a decision may."""
+    stencils no wider than ``4 * MAX_STEPS + 5`` cells (about the size of a grid of
+    :data:`MAX_STEPS` steps): a slow robot's cells are small, and a long obstacle's stencil
+    in them would cost more memory and time than a decision may."""
     cell = ctx.max_speed * ctx.period / substeps / grid
     v_ob = max((b.speed for b in known), default=0.0)
     need = _need(ctx, v_ob, ctx.period / substeps)
@@ -486,8 +488,8 @@ def _escape(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
     first search found it. With ``gate``, more than :data:`ESCAPE_MAX_NEAR` obstacles
     within the search's reach give no search (None: the fan); without it, the search runs
     among any number (the crowd steering's evade, :class:`gwac.online.strategy.GwacStrategy`).
-    With ``fine_grid``, a fourth search (quarter periods, the grid of
-    :data:`ESCAPE_FINE_GRID`) follows when the third finds nothing.
+    With ``fine_grid``, a fourth search (the third's steps, quarter periods or fewer, on the
+    grid of :data:`ESCAPE_FINE_GRID`) follows when the third finds nothing.
     """
     pos = route.points[0]
     nxt = route.points[1] if len(route.points) > 1 else pos

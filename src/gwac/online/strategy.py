@@ -69,10 +69,11 @@ STEER_EVADE_NEAR = 0.5
 #: and change speed, and keeps the margin for 2 s under the prediction.
 STEER_ESCAPE = True
 
-#: whether that way out, when its three searches find none, searches once more on a grid
-#: whose robot makes at least 0.89 of its top speed in every direction
-#: (:data:`gwac.online.escape.ESCAPE_FINE_GRID`; the other searches' robot makes 0.71 along
-#: the diagonals), in quarter periods (docs/online.md#crowds)
+#: whether that way out, when its three searches find none, searches once more, in the
+#: third's steps (quarter periods), on a grid whose robot makes at least 0.89 of its top
+#: speed in every direction (:data:`gwac.online.escape.ESCAPE_FINE_GRID`; the other
+#: searches' robot makes 0.71 along the diagonals, all of it along the axes)
+#: (docs/online.md#crowds)
 STEER_FINE_GRID = True
 
 #: whether the ``gwac`` strategy's steering predicts some people twice
