@@ -132,10 +132,11 @@ class GwacStrategy:
     buffer (:data:`STEER_BUFFER`: of the free velocities, those that pass closer than 0.1 m
     in the next 0.5 s give up some progress). Before that fan evade, the steering searches a
     way out in space and time that keeps every margin for 2 s under the prediction
-    (:data:`STEER_ESCAPE`, the W/A C rules' last resort, :mod:`gwac.online.escape`) and
-    drives its first sensing period when it finds one. People whose mean velocity (over
-    1.2 s) has predicted them better than their sensed velocity are predicted both ways
-    (:data:`STEER_SECOND`). A ``crowd`` event
+    (:data:`STEER_ESCAPE`, the W/A C rules' last resort, :mod:`gwac.online.escape`, and
+    when those searches fail, one more on a grid without slow diagonals,
+    :data:`STEER_FINE_GRID`) and drives its first sensing period when it finds one.
+    People whose mean velocity (over 1.2 s) has predicted them better than their sensed
+    velocity are predicted both ways (:data:`STEER_SECOND`). A ``crowd`` event
     is logged when it starts steering (``steering: true``, with the number ``sensed`` in
     range) and when it goes back to W/A C (first replanning, when the steering left the
     route's next vertex behind a static obstacle). The paper's scenes have at most 8 moving
