@@ -13,10 +13,8 @@ import sqlite3
 import numpy as np
 import pytest
 
-from gwac.bench import experiment_from_dict
 from gwac.bench.export import OMPL_STATUSES, TO_OMPL, export_ompl
 from gwac.bench.ompldb import BENCH_STATUSES, BenchmarkDB
-from gwac.bench.runner import execute_run
 from gwac.cli import main
 from gwac.errors import OptionError
 
@@ -207,14 +205,9 @@ def test_the_command_and_its_one_line_errors(tmp_path):
 
 
 def test_real_runs_export_as_exact_solutions(tmp_path):
-    exp = experiment_from_dict({"experiment": "x", "scenes": [
-        {"generate": "env1", "seeds": [0]}], "runs": [{"planner": "gwac-exact"},
-                                                      {"simulate": "gwac"}]})
-    with BenchmarkDB(tmp_path / "r.db") as db:
-        for run in exp.expand():
-            db.record(run, execute_run(run), experiment="x")
-        db.finish()
-    (f,) = export_ompl(tmp_path / "r.db", tmp_path / "o")
+    from test_bench_report import real_results
+
+    (f,) = export_ompl(real_results(tmp_path / "r.db"), tmp_path / "o")
     con = sqlite3.connect(f)
     rows = con.execute("SELECT plannerConfigs.name, status, gwac_status, best_cost, "
                        "path_length FROM runs JOIN plannerConfigs ON plannerid = "

@@ -227,15 +227,21 @@ def test_bad_inputs_give_one_line_and_exit_2(database, tmp_path, kind):
     assert len(lines) == 1 and str(target) in lines[0] and "Traceback" not in err
 
 
-def test_a_real_run_row_is_reported(tmp_path):
+def real_results(path):
+    """A results database of two real runs on env1 seed 0: gwac-exact and {simulate: gwac}
+    (also used by tests/test_bench_export.py)."""
     exp = experiment_from_dict({"experiment": "x", "scenes": [
         {"generate": "env1", "seeds": [0]}], "runs": [{"planner": "gwac-exact"},
                                                       {"simulate": "gwac"}]})
-    with BenchmarkDB(tmp_path / "r.db") as db:
+    with BenchmarkDB(path) as db:
         for run in exp.expand():
             db.record(run, execute_run(run), experiment="x")
         db.finish()
-    res = load_results(tmp_path / "r.db")
+    return path
+
+
+def test_a_real_run_row_is_reported(tmp_path):
+    res = load_results(real_results(tmp_path / "r.db"))
     assert res.planners == ["gwac-exact", "simulate-gwac"]
     assert res.success() == 1.0
     assert {"time", "arrival_ratio", "memory", "avoidable"} <= set(res.present())

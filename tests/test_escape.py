@@ -416,14 +416,18 @@ def test_the_compiled_trace_back_takes_the_cells_the_plain_one_took(size, steps,
     assert [tuple(map(int, x)) for x in got] == plain
 
 
+def _diagonal_bar(half: float):
+    """The direction (1, 1) / sqrt(2) and a bar 0.2 m wide, ``2 * half`` long, across it."""
+    u, n = np.array([1.0, 1.0]) / np.sqrt(2), np.array([1.0, -1.0]) / np.sqrt(2)
+    return u, [list(c * half * n + d * 0.1 * u) for c, d in ((1, -1), (1, 1), (-1, 1), (-1, -1))]
+
+
 @pytest.mark.parametrize("gap, v", [(0.3, 1.8), (0.6, 1.8), (0.4, 1.7), (0.6, 1.9)])
 def test_the_fine_grid_outruns_along_a_diagonal_what_the_default_grid_cannot(gap, v):
     # a 12 m bar sweeps at the robot along the diagonal at 1.7-1.9 m/s (top speed 2): on
     # the default grid the robot makes 0.71 of its top speed along the diagonal and is
     # caught within 2 s; the fine grid's makes 0.95 there (alternating (2, 1) and (1, 2))
-    u, n = np.array([1.0, 1.0]) / np.sqrt(2), np.array([1.0, -1.0]) / np.sqrt(2)
-    bar = [list(6 * n - 0.1 * u), list(6 * n + 0.1 * u), list(-6 * n + 0.1 * u),
-           list(-6 * n - 0.1 * u)]
+    u, bar = _diagonal_bar(6.0)
     pos = (6.0, 6.0)
     q = np.array(pos) - u * (0.3 + 0.1 + gap)
     scn = _scene(pos, [(tuple(q), tuple(v * u))], [], margin=0.3, shape=bar,
@@ -444,9 +448,7 @@ def test_only_the_crowd_steerings_last_resort_searches_the_fine_grid():
 
     # the bar of the test above, 6 m long: short enough for stencils that fit the grids of
     # quarter periods (a 12 m one gets no quarter-period search from _escape)
-    u, n = np.array([1.0, 1.0]) / np.sqrt(2), np.array([1.0, -1.0]) / np.sqrt(2)
-    bar = [list(3 * n - 0.1 * u), list(3 * n + 0.1 * u), list(-3 * n + 0.1 * u),
-           list(-3 * n - 0.1 * u)]
+    u, bar = _diagonal_bar(3.0)
     pos = (6.0, 6.0)
     scn = _scene(pos, [(tuple(np.array(pos) - u * 0.9), tuple(1.8 * u))], [], margin=0.3,
                  shape=bar, world=(0, 0, 20, 20), goal=(19.0, 19.0))
@@ -467,9 +469,7 @@ def test_the_crowd_steering_asks_for_the_fine_grid_and_wac_does_not(monkeypatch)
     from gwac.online.route import Route
     from gwac.online.strategy import GwacStrategy
 
-    u, n = np.array([1.0, 1.0]) / np.sqrt(2), np.array([1.0, -1.0]) / np.sqrt(2)
-    bar = [list(3 * n - 0.1 * u), list(3 * n + 0.1 * u), list(-3 * n + 0.1 * u),
-           list(-3 * n - 0.1 * u)]
+    u, bar = _diagonal_bar(3.0)
     pos = (6.0, 6.0)
     scn = _scene(pos, [(tuple(np.array(pos) - u * 0.9), tuple(2.2 * u))], [], margin=0.3,
                  shape=bar, world=(0, 0, 20, 20), goal=(19.0, 19.0))
