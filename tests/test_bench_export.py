@@ -242,6 +242,9 @@ def test_odd_but_valid_databases_export(tmp_path):
                 "VALUES (1, 1, 'b', 99, 1, 0.1), (1, 1, 'c', NULL, 0, 0.2)")
     con.commit()
     con.close()
+    from gwac.bench.results import load_results
+
+    assert len(load_results(src).rows) == 3  # the report reads that file too, not "r#1"
     (f,) = export_ompl(src, tmp_path / "o", cost="PATH_LENGTH")
     con = sqlite3.connect(f)
     assert con.execute('SELECT "a b", "order", status, gwac_status, best_cost FROM runs '
