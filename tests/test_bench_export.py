@@ -163,6 +163,14 @@ def test_cost_from_another_column_and_bad_ones(tmp_path):
     with pytest.raises(OptionError, match=r"--cost: 'scene' is not a numeric column .* "
                                           r"path_length"):
         export_ompl(tmp_path / "r.db", tmp_path / "two", cost="scene")
+    con = sqlite3.connect(tmp_path / "r.db")  # no path_length: the default has nothing
+    con.execute("ALTER TABLE runs DROP COLUMN path_length")
+    con.commit()
+    con.close()
+    with pytest.raises(OptionError, match=r"r\.db: its runs have no numeric path_length "
+                                          r"column for best_cost \(give --cost COLUMN; it "
+                                          r"has: .*arrival_time"):
+        export_ompl(tmp_path / "r.db", tmp_path / "two")
     with pytest.raises(OptionError, match="no such results database"):
         export_ompl(tmp_path / "missing.db", tmp_path / "two")
     ompl = tmp_path / "ompl.db"  # OMPL's own: no status words of gwac's

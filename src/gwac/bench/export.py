@@ -175,8 +175,12 @@ def _export(src: sqlite3.Connection, results: Path, out: Path, cost: str) -> lis
     if key is None or runs[key] not in NUMERIC_TYPES:
         numeric = [c for c, k in runs.items() if k in NUMERIC_TYPES
                    and c.lower() not in _FIXED["runs"]]
-        raise OptionError(f"--cost: {cost!r} is not a numeric column of {results}'s runs "
-                          f"(it has: {', '.join(numeric) or 'none'})")
+        have = ", ".join(numeric) or "none"
+        if cost == "path_length":  # the default: the user named no column
+            raise OptionError(f"{results}: its runs have no numeric path_length column for "
+                              f"best_cost (give --cost COLUMN; it has: {have})")
+        raise OptionError(f"{results}: --cost: {cost!r} is not a numeric column of its runs "
+                          f"(it has: {have})")
     exp_cols = list(tables["experiments"])
     names = [dict(zip(exp_cols, row, strict=True)) for row in experiments]
     taken: set[str] = set()
