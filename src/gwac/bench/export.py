@@ -213,51 +213,44 @@ def _write_one(src: sqlite3.Connection, path: Path, exp: dict, tables: dict, low
     dst = sqlite3.connect(path)
     try:
         dst.executescript(_OMPL_SCHEMA)
-        for c, k in tables["experiments"].items():
-            if c.lower() not in _FIXED["experiments"]:
-                dst.execute(f"ALTER TABLE experiments ADD {_q(c)} {k}")
+        _add_columns(dst, "experiments", tables["experiments"], _FIXED["experiments"])
         cols = list(exp)
         dst.execute(f"INSERT INTO experiments ({', '.join(map(_q, cols))}) VALUES "
                     f"({', '.join('?' * len(cols))})", [exp[c] for c in cols])
         eid = exp["id"]
-        for row in src.execute("SELECT id, name, settings FROM plannerConfigs WHERE id IN "
-                               "(SELECT plannerid FROM runs WHERE experimentid = ?) "
-                               "ORDER BY id", (eid,)):
-            dst.execute("INSERT INTO plannerConfigs VALUES (?, ?, ?)", row)
+        dst.executemany("INSERT INTO plannerConfigs VALUES (?, ?, ?)", src.execute(
+            "SELECT id, name, settings FROM plannerConfigs WHERE id IN "
+            "(SELECT plannerid FROM runs WHERE experimentid = ?) ORDER BY id", (eid,)))
         # runs: every column of the results database, status renumbered, three more
         keep = [c for c in tables["runs"] if c.lower() not in _ADDED]
-        for c in keep:
-            if c.lower() not in _FIXED["runs"]:
-                dst.execute(f"ALTER TABLE runs ADD {_q(c)} {tables['runs'][c]}")
-        for c, k in _ADDED.items():
-            dst.execute(f"ALTER TABLE runs ADD {c} {k}")
+        _add_columns(dst, "runs", {c: tables["runs"][c] for c in keep}, _FIXED["runs"])
+        _add_columns(dst, "runs", _ADDED)
         at = {c: i for i, c in enumerate(keep)}
         st, solved, t_col = at[low["status"]], at[low["solved"]], at[low["time"]]
         length = at.get(low.get("path_length", ""))
         out_cols = ", ".join([*map(_q, keep), *_ADDED])
         marks = ", ".join("?" * (len(keep) + len(_ADDED)))
-        best_at = []
+        rows, best_at = [], []
         for r in src.execute(f"SELECT {', '.join(map(_q, keep))} FROM runs WHERE "
                              f"experimentid = ? ORDER BY id", (eid,)):
             r = list(r)
             word = words.get(r[st]) if isinstance(r[st], int) else None
             r[st] = TO_OMPL.get(word, 0)
             best = _number(r[at[cost]]) if r[solved] else None
-            dst.execute(f"INSERT INTO runs ({out_cols}) VALUES ({marks})",
-                        [*r, word, None if length is None else r[length], best])
+            rows.append([*r, word, None if length is None else r[length], best])
             if best is not None:
                 best_at.append((r[at[low["id"]]], _number(r[t_col]), best))
+        dst.executemany(f"INSERT INTO runs ({out_cols}) VALUES ({marks})", rows)
         # progress: the runs' own rows, then best_cost at the run's time and on later rows
         pcols = [c for c in tables["progress"] if c.lower() not in ("runid", "time",
                                                                        "best_cost")]
-        for c in pcols:
-            dst.execute(f"ALTER TABLE progress ADD {_q(c)} {tables['progress'][c]}")
-        dst.execute("ALTER TABLE progress ADD best_cost REAL")
+        _add_columns(dst, "progress", {**{c: tables["progress"][c] for c in pcols},
+                                       "best_cost": "REAL"})
         pnames = ", ".join(map(_q, ["runid", "time", *pcols]))
-        for p in src.execute(f"SELECT {pnames} FROM progress WHERE runid IN "
-                             f"(SELECT id FROM runs WHERE experimentid = ?)", (eid,)):
-            dst.execute(f"INSERT INTO progress ({pnames}) VALUES "
-                        f"({', '.join('?' * len(p))})", p)
+        dst.executemany(f"INSERT INTO progress ({pnames}) VALUES "
+                        f"({', '.join('?' * (2 + len(pcols)))})",
+                        src.execute(f"SELECT {pnames} FROM progress WHERE runid IN "
+                                    f"(SELECT id FROM runs WHERE experimentid = ?)", (eid,)))
         for runid, t, best in best_at:
             if t is None:
                 continue  # (no time to put the progress row at)
@@ -265,14 +258,22 @@ def _write_one(src: sqlite3.Connection, path: Path, exp: dict, tables: dict, low
                         (runid, t))
             dst.execute("UPDATE progress SET best_cost = ? WHERE runid = ? AND time >= ?",
                         (best, runid, t))
-        for row in src.execute("SELECT name, value, description FROM enums "
-                               "WHERE name != 'status'"):
-            dst.execute("INSERT INTO enums VALUES (?, ?, ?)", row)
+        dst.executemany("INSERT INTO enums VALUES (?, ?, ?)", src.execute(
+            "SELECT name, value, description FROM enums WHERE name != 'status'"))
         dst.executemany("INSERT INTO enums VALUES ('status', ?, ?)", enumerate(OMPL_STATUSES))
         _finish(dst)  # the experiment's totals and OMPL's views
         dst.commit()
     finally:
         dst.close()
+
+
+def _add_columns(dst: sqlite3.Connection, table: str, columns: dict[str, str],
+                 skip: frozenset | set = frozenset()) -> None:
+    """``ALTER TABLE table ADD name type`` for each of ``columns`` (name -> declared type)
+    whose lower-cased name is not in ``skip`` (the columns the schema already has)."""
+    for c, k in columns.items():
+        if c.lower() not in skip:
+            dst.execute(f"ALTER TABLE {table} ADD {_q(c)} {k}")
 
 
 def _number(value) -> float | None:
