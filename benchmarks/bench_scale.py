@@ -13,10 +13,22 @@ total, unavoidable contacts, and the median and p95 of the arrival ratio.
 "Without growing memory" is judged on the samples: the median resident set over the first
 and over the last tenth of the run (by rows done), and their ratio.
 
+With several ``--workers`` values and ``--rounds R`` the same experiment is run with each
+worker count in turn, R times (1, 2, 1, 2, ...: a change in the machine's load falls on all
+of them alike), each in ``OUT/wW-rK/``, and a table gives per run the whole command's wall
+time and its *steady* throughput (rows per second between the samples at which a tenth and
+nine tenths of the rows were written, leaving out the cluster's start and the last tasks),
+then per round the ratios of each worker count to the first one, and their medians.
+``--ceiling`` measures before each round what the machine itself gives: a pure-Python loop
+(no numpy, no I/O) timed alone and then as two processes at once; ``2 * alone / slower of
+the two`` is the most that two processes could get out of its two cores at that hour.
+
 Usage::
 
     .venv/bin/python benchmarks/bench_scale.py --runs 10000 --workers 2 --out /tmp/scale
     .venv/bin/python benchmarks/bench_scale.py --runs 200 --workers 1 --out /tmp/scale1
+    .venv/bin/python benchmarks/bench_scale.py --runs 200 --workers 1 2 --rounds 3 \
+        --ceiling --sample 1 --out /tmp/pairs
 """
 
 from __future__ import annotations
@@ -66,32 +78,102 @@ def _percentile(values: list[float], q: float) -> float:
     return values[k]
 
 
+_SPIN = "import time\nt = time.perf_counter()\ns = 0\nfor i in range(20_000_000):\n" \
+        "    s += i * i\nprint(time.perf_counter() - t)"
+
+
+def ceiling() -> tuple[float, float, float]:
+    """(alone s, slower of two at once s, ratio): the machine's own two-process scaling."""
+    def spin(k: int) -> list[float]:
+        procs = [subprocess.Popen([sys.executable, "-c", _SPIN], stdout=subprocess.PIPE,
+                                  text=True) for _ in range(k)]
+        return [float(p.communicate()[0]) for p in procs]
+
+    alone = spin(1)[0]
+    two = max(spin(2))
+    return alone, two, 2.0 * alone / two
+
+
+def steady(samples: list[tuple[float, float, int]], n: int) -> float:
+    """Rows per second between the first samples with a tenth and nine tenths of ``n``
+    rows written (NaN when the samples are too coarse to tell)."""
+    lo = next((s for s in samples if s[2] >= 0.1 * n), None)
+    hi = next((s for s in samples if s[2] >= 0.9 * n), None)
+    if lo is None or hi is None or hi[0] <= lo[0]:
+        return float("nan")
+    return (hi[2] - lo[2]) / (hi[0] - lo[0])
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=10000, help="on-line runs (even)")
-    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--workers", type=int, nargs="+", default=[2],
+                    help="worker counts (several: each in turn, --rounds times)")
+    ap.add_argument("--rounds", type=int, default=1, help="rounds of the worker counts")
+    ap.add_argument("--ceiling", action="store_true",
+                    help="before each round, the machine's own two-process scaling")
     ap.add_argument("--strategy", default="gwac")
     ap.add_argument("--sample", type=float, default=5.0, help="seconds between samples")
     ap.add_argument("--out", type=Path, required=True, help="folder for the files")
     ap.add_argument("--gwac", default=str(Path(sys.executable).with_name("gwac")))
     args = ap.parse_args(argv)
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
+    if len(args.workers) == 1 and args.rounds == 1 and not args.ceiling:
+        return one(args, args.workers[0], args.out)["exit"]
+    table = []
+    for k in range(1, args.rounds + 1):
+        ceil = ceiling() if args.ceiling else None
+        if ceil is not None:
+            print(f"round {k}: a pure-Python loop alone {ceil[0]:.2f} s, two at once "
+                  f"{ceil[1]:.2f} s: ceiling {ceil[2]:.2f}x", flush=True)
+        for w in args.workers:
+            print(f"round {k}, {w} workers:", flush=True)
+            got = one(args, w, args.out / f"w{w}-r{k}")
+            if got["exit"]:
+                return got["exit"]
+            table.append({"round": k, "workers": w, "ceiling": ceil, **got})
+    base = args.workers[0]
+    print("\n| round | workers | wall s | runs/s | steady rows/s | wall ratio | steady ratio "
+          "| ceiling |")
+    print("|---|---|---|---|---|---|---|---|")
+    ratios: dict[int, list[tuple[float, float]]] = {w: [] for w in args.workers[1:]}
+    for row in table:
+        ref = next(r for r in table if r["round"] == row["round"] and r["workers"] == base)
+        wall_r, steady_r = ref["wall"] / row["wall"], row["steady"] / ref["steady"]
+        if row["workers"] != base:
+            ratios[row["workers"]].append((wall_r, steady_r))
+        ceil = f"{row['ceiling'][2]:.2f}" if row["ceiling"] else ""
+        print(f"| {row['round']} | {row['workers']} | {row['wall']:.1f} "
+              f"| {args.runs / row['wall']:.2f} | {row['steady']:.2f} | {wall_r:.2f} "
+              f"| {steady_r:.2f} | {ceil} |")
+    for w, rs in ratios.items():
+        print(f"{w} workers against {base}: whole command median "
+              f"{statistics.median(r[0] for r in rs):.2f}x, steady median "
+              f"{statistics.median(r[1] for r in rs):.2f}x over {len(rs)} rounds")
+    if args.ceiling:
+        print(f"machine ceiling median {statistics.median(r['ceiling'][2] for r in table):.2f}x")
+    return 0
+
+
+def one(args, workers: int, out: Path) -> dict:
+    """One ``gwac bench run`` of the experiment with ``workers`` workers, into ``out``;
+    its report printed, and its exit status, wall time and steady throughput."""
     half = args.runs // 2
-    args.out.mkdir(parents=True, exist_ok=True)
-    exp_file = args.out / "experiment.yaml"
+    out.mkdir(parents=True, exist_ok=True)
+    exp_file = out / "experiment.yaml"
     exp_file.write_text(yaml.safe_dump({
         "experiment": f"scale-{args.runs}",
         "scenes": [{"generate": "env1", "seeds": list(range(half))},
                    {"generate": "env2", "seeds": list(range(half))}],
         "runs": [{"simulate": args.strategy}], "time_limit_s": 120}))
-    db = args.out / "results.db"
+    db = out / "results.db"
     db.unlink(missing_ok=True)
     start = time.perf_counter()
     # the run in its own process group, which goes with this script: a stopped script must
     # not leave a client (and its cluster) writing the database behind it
     child = subprocess.Popen([args.gwac, "bench", "run", str(exp_file), "--out", str(db),
-                              "--workers", str(args.workers), "--quiet"],
+                              "--workers", str(workers), "--quiet"],
                              start_new_session=True)
-    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
     proc = psutil.Process(child.pid)
     samples: list[tuple[float, float, int]] = []
     try:
@@ -103,12 +185,12 @@ def main(argv: list[str] | None = None) -> int:
             os.killpg(child.pid, signal.SIGTERM)
             child.wait()
     wall = time.perf_counter() - start
-    with (args.out / "memory.csv").open("w", newline="") as f:
+    with (out / "memory.csv").open("w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["seconds", "rss_mb", "rows"])
         w.writerows([(round(t, 1), round(m, 1), n) for t, m, n in samples])
     print(f"exit {child.returncode}; wall {wall:.0f} s for {args.runs} runs on "
-          f"{args.workers} workers ({args.runs / wall:.2f} runs/s)")
+          f"{workers} workers ({args.runs / wall:.2f} runs/s)")
     with sqlite3.connect(db) as con:
         statuses = dict(con.execute(
             "SELECT e.description, COUNT(*) FROM runs r JOIN enums e ON e.name = 'status' "
@@ -137,7 +219,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"resident set of the process tree: median {first:.0f} MB over the first tenth, "
               f"{last:.0f} MB over the last tenth (ratio {last / first:.3f}); max "
               f"{max(m for _, m, _ in samples):.0f} MB; {len(samples)} samples")
-    return child.returncode
+    rate = steady(samples, n)
+    print(f"steady throughput (a tenth to nine tenths of the rows): {rate:.2f} rows/s")
+    return {"exit": child.returncode, "wall": wall, "steady": rate}
 
 
 if __name__ == "__main__":

@@ -509,3 +509,49 @@ def test_a_fine_grid_way_keeps_out_of_a_sharp_static_corner():
                                   grid=grid)
                 assert way is not None
                 _check_way(scn, ctx, way, pos, sub)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.floats(0.05, 1.0), st.booleans())
+def test_the_first_step_keeps_the_cells_the_per_obstacle_check_keeps(seed, keep, given_q0):
+    # the first step measures all the close obstacles in one call; each cell must come out
+    # as the plain loop over the obstacles, one exact check each (_move_gaps), has it
+    from gwac.online.escape import _first_step, _hull, _move_gaps, _predicted
+
+    rng = np.random.default_rng(seed)
+    scn = _scene((6.0, 6.0), [], [])
+    ctx = DynamicContext.from_problem(scn)
+    pos = np.array([6.0, 6.0]) + rng.uniform(-0.05, 0.05, 2)
+    known = [Sensed(index=i, t=float(rng.uniform(-0.5, 0.0)), q=pos + rng.uniform(-2.5, 2.5, 2),
+                    v=rng.uniform(-2, 2, 2), shape=np.asarray(HEXAGON) * rng.uniform(0.3, 2))
+             for i in range(int(rng.integers(0, 9)))]
+    hulls = [_hull(b.shape) for b in known]
+    ax = np.arange(-4, 5) * 0.1
+    X, Y = np.meshgrid(pos[0] + ax, pos[1] + ax)
+    reach = rng.random(X.shape) < 0.7
+    t0 = 0.0
+    got = _first_step(ctx, reach, X, Y, pos, t0, t0 + 0.1, known, hulls, keep,
+                      _predicted(known, t0) if given_q0 else None)
+    want = reach.copy()
+    js, iis = np.nonzero(reach)
+    C = np.column_stack([X[js, iis], Y[js, iis]])
+    for b, h in zip(known, hulls, strict=True):
+        ok = _move_gaps(b, h, pos, t0, C, t0 + 0.1) >= keep
+        want[js[~ok], iis[~ok]] = False
+    np.testing.assert_array_equal(got, want)
+
+
+def test_the_shape_caches_answer_by_value_whichever_array_asks():
+    from gwac.online.escape import _hull_and_radius, _stencil
+
+    a = np.asarray(HEXAGON, dtype=float)
+    b = a.copy()  # the same shape in another array
+    c = a * 2.0
+    ha, ra = _hull_and_radius(a)
+    hb, rb = _hull_and_radius(b)
+    assert np.array_equal(hb, ha) and rb == ra
+    assert _hull_and_radius(a) is _hull_and_radius(a)  # asked again: the cached answer
+    assert _hull_and_radius(c)[1] == pytest.approx(2.0 * ra)
+    assert _hull_and_radius(HEXAGON)[1] == ra  # a list, not an array: by value
+    assert np.array_equal(_stencil(a, 0.5, 0.1), _stencil(b, 0.5, 0.1))
+    assert _stencil(c, 0.5, 0.1).shape[0] > _stencil(a, 0.5, 0.1).shape[0]

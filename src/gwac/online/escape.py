@@ -107,7 +107,10 @@ ESCAPE_FINE_SUBSTEPS = 4
 ESCAPE_FINE_GRID = math.sqrt(5.0)
 
 _HULLS: dict = {}
+_HULLS_BY_ID: dict = {}
 _STENCILS: dict = {}
+_STENCILS_BY_ID: dict = {}
+_GEOMS: dict = {}
 
 
 def _statics(ctx: DynamicContext) -> list[np.ndarray]:
@@ -185,17 +188,17 @@ def escape_path(ctx: DynamicContext, t0: float, pos, known: list[Sensed],
     need = _need(ctx, vp, dt, extra)
     steps = min(steps, MAX_STEPS)  # (a shorter horizon for very short periods)
     cell = step / grid  # moves: to the centres within ``grid`` cells
-    q0 = np.array([b.position(t0) for b in known]).reshape(-1, 2)
+    q0 = _predicted(known, t0)
     rad = np.array([_radius(b.shape) for b in known])
-    near = np.flatnonzero(np.hypot(*(q0 - pos).T) <= rad + need + (vmax + vp) * steps * dt
-                          + cell)
+    d0 = np.hypot(*(q0 - pos).T)
+    near = np.flatnonzero(d0 <= rad + need + (vmax + vp) * steps * dt + cell)
     obs = [known[k] for k in near]
     hulls = [_hull(b.shape) for b in obs]
     Q0 = q0[near]
     keep = margin + extra - 0.5 * tol  # what the first step keeps (see the module)
-    for q, h, r in zip(Q0, hulls, rad[near], strict=True):
-        if math.dist(q, pos) < r + keep + tol and \
-                distance_to_convex(pos[None, :], h + q)[0] < keep:
+    # (only an obstacle whose circumcircle comes within keep + tol can hold the robot)
+    for k in np.flatnonzero(d0[near] < rad[near] + keep + tol):
+        if distance_to_convex(pos[None, :], hulls[k] + Q0[k])[0] < keep:
             return None  # within a margin already: no certain way out from here
     r_cells = grid  # step / cell
     w = int(math.floor(r_cells))
@@ -231,7 +234,7 @@ def escape_path(ctx: DynamicContext, t0: float, pos, known: list[Sensed],
     reach = np.zeros_like(free)  # (nothing beyond the window is within a step)
     win = (slice(j0, j1), slice(i0, i1))
     reach[win] = (np.hypot(X[win] - pos[0], Y[win] - pos[1]) <= step * (1 + 1e-12)) & free[win]
-    reach = _first_step(ctx, reach, X, Y, pos, t0, t0 + dt, obs, hulls, keep)
+    reach = _first_step(ctx, reach, X, Y, pos, t0, t0 + dt, obs, hulls, keep, Q0)
     # then, compiled, on rows of bits (64 cells a word): each step's set the free cells
     # within a move of the last one's (the first step's: those above), less the cells within
     # ``need`` of a hull at the step's end (the obstacles' stencils), so that a step that
@@ -279,12 +282,21 @@ def _unpack(rows: np.ndarray, size: int) -> np.ndarray:
 
 
 def _geom(hull: np.ndarray):
-    """The shapely geometry of a hull (a point or a segment when it has no area)."""
+    """The shapely geometry of a hull (a point or a segment when it has no area); made
+    once per hull array (the hulls are cached, :func:`_hull_and_radius`)."""
+    got = _GEOMS.get(id(hull))
+    if got is not None and got[0] is hull:
+        return got[1]
     import shapely
 
     if len(hull) >= 3:
-        return shapely.Polygon(hull)
-    return shapely.LineString(hull) if len(hull) == 2 else shapely.Point(hull[0])
+        g = shapely.Polygon(hull)
+    else:
+        g = shapely.LineString(hull) if len(hull) == 2 else shapely.Point(hull[0])
+    if len(_GEOMS) > 4096:
+        _GEOMS.clear()
+    _GEOMS[id(hull)] = (hull, g)
+    return g
 
 
 def _stencil_stack(stencils: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
@@ -308,15 +320,24 @@ def _stencil_stack(stencils: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
 
 def _hull_and_radius(shape) -> tuple[np.ndarray, float]:
     """The convex hull of a shape and its largest distance from the reference point. Cached:
-    people share a few shapes."""
-    shape = np.ascontiguousarray(shape, dtype=float)
-    key = shape.tobytes()
+    people share a few shapes (by value), and a shape array is asked for again and again
+    (by identity, the cheaper look-up, checked against the array itself: shape arrays, the
+    scene's, are not changed in place)."""
+    by_id = _HULLS_BY_ID.get(id(shape))
+    if by_id is not None and by_id[0] is shape:
+        return by_id[1]
+    arr = np.ascontiguousarray(shape, dtype=float)
+    key = arr.tobytes()
     got = _HULLS.get(key)
     if got is None:
         if len(_HULLS) > 4096:
             _HULLS.clear()
-        h = convex_hull(shape)
+        h = convex_hull(arr)
         got = _HULLS[key] = (h, float(np.max(np.hypot(*h.T))))
+    if isinstance(shape, np.ndarray):
+        if len(_HULLS_BY_ID) > 4096:
+            _HULLS_BY_ID.clear()
+        _HULLS_BY_ID[id(shape)] = (shape, got)  # (the array kept: its id stays its own)
     return got
 
 
@@ -333,13 +354,20 @@ def _stencil(shape, need: float, cell: float) -> np.ndarray:
     """The cells to clear around an obstacle whose reference point is at the centre cell:
     those within ``need`` of its hull, for any place of the reference point in that cell (its
     distance to the centre is at most half a diagonal, which the stencil adds). Cached."""
-    shape = np.ascontiguousarray(shape, dtype=float)
-    key = (shape.tobytes(), need, cell)
+    by_id = _STENCILS_BY_ID.get((id(shape), need, cell))
+    if by_id is not None and by_id[0] is shape:
+        return by_id[1]
+    arr = np.ascontiguousarray(shape, dtype=float)
+    key = (arr.tobytes(), need, cell)
     st = _STENCILS.get(key)
     if st is None:
         if len(_STENCILS) > 4096:
             _STENCILS.clear()
-        st = _STENCILS[key] = _stencil_of(_hull(shape), need, cell)
+        st = _STENCILS[key] = _stencil_of(_hull(arr), need, cell)
+    if isinstance(shape, np.ndarray):
+        if len(_STENCILS_BY_ID) > 4096:
+            _STENCILS_BY_ID.clear()
+        _STENCILS_BY_ID[(id(shape), need, cell)] = (shape, st)  # (the array kept)
     return st
 
 
@@ -365,9 +393,23 @@ def _move_gaps(b: Sensed, hull: np.ndarray, A, ta, B, tb) -> np.ndarray:
     return shapely.distance(shapely.linestrings(np.stack([ra, rb], axis=1)), _geom(hull))
 
 
-def _first_step(ctx, reach, X, Y, pos, t0, t1, obs, hulls, keep) -> np.ndarray:
+def _predicted(known: list[Sensed], t: float) -> np.ndarray:
+    """(n, 2): each obstacle's predicted reference point at ``t``, ``q + v * (t - t_b)``
+    (the arithmetic of :meth:`Sensed.position`, for all at once)."""
+    if not known:
+        return np.zeros((0, 2))
+    q = np.array([b.q for b in known], dtype=float).reshape(-1, 2)
+    v = np.array([b.v for b in known], dtype=float).reshape(-1, 2)
+    ts = np.fromiter((b.t for b in known), dtype=float, count=len(known))
+    return q + v * (t - ts)[:, None]
+
+
+def _first_step(ctx, reach, X, Y, pos, t0, t1, obs, hulls, keep, q0=None) -> np.ndarray:
     """The cells of ``reach`` that the straight move from ``pos`` (at ``t0``) to their centre
-    (at ``t1``) reaches keeping ``keep`` from every obstacle, and clear of the statics."""
+    (at ``t1``) reaches keeping ``keep`` from every obstacle, and clear of the statics
+    (``q0``: the obstacles' predicted reference points at ``t0``, when known)."""
+    import shapely
+
     js, iis = np.nonzero(reach)
     if not len(js):
         return reach
@@ -377,11 +419,28 @@ def _first_step(ctx, reach, X, Y, pos, t0, t1, obs, hulls, keep) -> np.ndarray:
     # the robot's move to the farthest centre and its own move added) keeps every gap
     # >= keep: only the others are measured (with a micrometre to spare over rounding)
     move = float(np.max(np.hypot(*(C - pos).T)))
-    for b, h in zip(obs, hulls, strict=True):
-        far = math.dist(b.position(t0), pos) - _radius(b.shape) - move - b.speed * (t1 - t0)
-        if far > keep + 1e-6:
-            continue
-        ok &= _move_gaps(b, h, pos, t0, C, t1) >= keep
+    if obs:
+        q = _predicted(obs, t0) if q0 is None else np.asarray(q0, dtype=float)
+        rad = np.array([_radius(b.shape) for b in obs])
+        sp = np.array([b.speed for b in obs])
+        far = np.hypot(*(q - pos).T) - rad - move - sp * (t1 - t0)
+        close = np.flatnonzero(far <= keep + 1e-6)
+        if len(close):
+            # all the close obstacles' relative moves in one call (against a straight
+            # constant-velocity motion the relative move is straight too)
+            b = [obs[k] for k in close]
+            bq = np.array([o.q for o in b], dtype=float)
+            bv = np.array([o.v for o in b], dtype=float)
+            bt = np.array([o.t for o in b], dtype=float)
+            qa = bq + bv * (t0 - bt)[:, None]                      # (m, 2)
+            qb = bq + bv * (t1 - bt)[:, None]
+            ra = np.broadcast_to((pos - qa)[:, None, :], (len(b), len(C), 2))
+            rb = C[None, :, :] - qb[:, None, :]                  # (m, nC, 2)
+            lines = shapely.linestrings(np.stack([ra, rb], axis=2).reshape(-1, 2, 2))
+            geoms = np.repeat(np.array([_geom(hulls[k]) for k in close], dtype=object),
+                              len(C))
+            gaps = shapely.distance(lines, geoms).reshape(len(b), len(C))
+            ok &= np.all(gaps >= keep, axis=0)
     if ctx.static_packed.count:
         sel = np.flatnonzero(ok)
         ok[sel] = segments_free(np.repeat(pos[None, :], len(sel), axis=0), C[sel],
