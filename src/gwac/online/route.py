@@ -29,6 +29,12 @@ class Sensed:
         Raw shape around the reference point.
     stopped_since : float or None
         Time since which it has been seen standing still.
+
+    Notes
+    -----
+    Made once per sensing and not changed: ``speed`` (of ``v``) and ``row``, ``(q_x, q_y,
+    v_x, v_y, t)`` in Python floats (the steering builds its arrays of many sensings from
+    these rows), are computed when it is made.
     """
 
     index: int
@@ -40,6 +46,9 @@ class Sensed:
 
     def __post_init__(self):
         self.speed = float(math.hypot(self.v[0], self.v[1]))
+        # (q, v, t) as Python floats: arrays of many sensings are built from these rows
+        self.row = (float(self.q[0]), float(self.q[1]), float(self.v[0]), float(self.v[1]),
+                    float(self.t))
 
     @property
     def stopped(self) -> bool:

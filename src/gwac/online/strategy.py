@@ -202,7 +202,7 @@ class GwacStrategy:
         if foresight is not None or buffer is not None:
             self._steering()  # a bad foresight or buffer is an OptionError here, not in a run
 
-    def in_range(self, t: float, pos, known: list[Sensed]) -> int:
+    def in_range(self, t: float, pos, known: list[Sensed], first: int | None = None) -> int:
         """How many sensed obstacles are predicted within sensor range at ``t``.
 
         Parameters
@@ -213,14 +213,20 @@ class GwacStrategy:
             The robot's position.
         known : list of Sensed
             The sensed obstacles.
+        first : int, optional
+            Count only the first ``first`` of them (default all): the decision passes the
+            list it steers among, the sensed obstacles followed by their second
+            predictions, so that the steering's arrays are built once.
 
         Returns
         -------
         int
         """
-        if not known:
+        m = len(known) if first is None else int(first)
+        if not m:
             return 0
         _, q, u, ts, _ = self._steering()._arrays(known)
+        q, u, ts = q[:m], u[:m], ts[:m]
         p = q + u * (t - ts)[:, None] - np.asarray(pos, dtype=float)
         return int(np.count_nonzero(np.hypot(p[:, 0], p[:, 1]) <= self.ctx.sensor_range))
 
@@ -256,7 +262,8 @@ class GwacStrategy:
                 self._second.reset()
         # the second predictions, made at every decision so that no sensing is missed
         extra = self._second.extra(known) if self._second is not None else []
-        n = (self.in_range(t, route.points[0], known)
+        both = [*known, *extra] if extra else known
+        n = (self.in_range(t, route.points[0], both, len(known))
              if crowd is not None and (self.steering or len(known) >= crowd) else 0)
         steer = crowd is not None and n >= crowd
         back: list[dict] = []
@@ -267,7 +274,6 @@ class GwacStrategy:
             was = self._escaping
             if was:  # a fan evade after a way logs its event, whatever the obstacle
                 vo._state = None
-            both = [*known, *extra] if extra else known
             d = vo.decide(t, route, both)
             self._escaping = None
             if self.escape and d.kind is DecisionKind.EVADE:

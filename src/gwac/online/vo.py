@@ -230,6 +230,7 @@ class VOStrategy:
         self._Rb = np.zeros(0)  # the same, of the shapes grown by ``buffer``
         self._Rs = np.zeros(0)  # the same, of the shapes grown by ``slack``
         self._known_arrs: dict[tuple, tuple] = {}  # the last two lists' arrays (_arrays)
+        self._levels: dict[float, np.ndarray] = {}  # the static check's instants, by horizon
         self._polygons: dict[int, tuple] = {}  # id(shape) -> (shape, polygon), for _clearance
         self._state: tuple | None = None
         self._fast_until = -math.inf
@@ -269,6 +270,11 @@ class VOStrategy:
     # -- the sensed obstacles as arrays ------------------------------------------------
     def _hull_rows(self, known: list[Sensed]) -> np.ndarray:
         """Rows of the padded half-plane table for the obstacles of ``known``."""
+        get = self._table.get
+        rows = np.fromiter((get(ob.index, -1) for ob in known), dtype=np.int64,
+                           count=len(known))
+        if len(rows) and rows.min() >= 0:
+            return rows  # (all in the table already: the usual case)
         new = [ob for ob in known if ob.index not in self._table]
         if new:
             hps = list(self._hps)
@@ -306,9 +312,10 @@ class VOStrategy:
         got = self._known_arrs.get(key)
         if got is None:
             idx = np.fromiter((ob.index for ob in known), dtype=np.int64, count=len(known))
-            q = np.array([ob.q for ob in known], dtype=float).reshape(-1, 2)
-            v = np.array([ob.v for ob in known], dtype=float).reshape(-1, 2)
-            ts = np.fromiter((ob.t for ob in known), dtype=float, count=len(known))
+            qvt = np.array([ob.row for ob in known], dtype=float).reshape(-1, 5)
+            q = np.ascontiguousarray(qvt[:, 0:2])
+            v = np.ascontiguousarray(qvt[:, 2:4])
+            ts = np.ascontiguousarray(qvt[:, 4])
             rows = self._hull_rows(known)
             if len(self._known_arrs) >= 2:
                 del self._known_arrs[next(iter(self._known_arrs))]  # the older one
@@ -532,8 +539,11 @@ class VOStrategy:
         the next fraction of ``H``; ``H``: it moves throughout)."""
         sp = self._cand_speed
         aim = self._cand_heading == 0
-        t_check = self.ctx.period + self.stop_time
-        levels = np.unique(np.clip([t_check, 0.25 * H, 0.5 * H, 0.75 * H, H], t_check, None))
+        levels = self._levels.get(H)
+        if levels is None:
+            t_check = self.ctx.period + self.stop_time
+            levels = self._levels[H] = np.unique(
+                np.clip([t_check, 0.25 * H, 0.5 * H, 0.75 * H, H], t_check, None))
         reach = sp[None, :] * levels[:, None]                  # (levels, n)
         ends = pos + V[None, :, :] * levels[:, None, None]
         clip = aim[None, :] & (reach >= dist)
@@ -668,16 +678,19 @@ class VOStrategy:
             i = self._foreseen(t, pos, V, known, target, dist, cand[order], i)
         self._v_last = V[i].copy()
         # the preferred velocity (straight at the target at cruise) and what blocks it
-        meets = [int(idx[m]) for m in np.argsort(k[self._pref], kind="stable")
-                 if math.isfinite(k[self._pref, m])] if k.shape[1] else []
+        if k.shape[1]:
+            kp = k[self._pref]
+            order = np.argsort(kp, kind="stable")
+            meets = idx[order[np.isfinite(kp[order])]].tolist()
+        else:
+            meets = []
         obstacle = int(first[i]) if first[i] >= 0 else (meets[0] if meets else None)
         # stuck: the remaining route has not got shorter for a while, and an obstacle
         # standing still blocks the preferred velocity
         left = route.length
         if left < self._best_left - 0.5 * ctx.speed * T:
             self._best_left, self._best_t = left, t
-        stopped = {ob.index for ob in known if ob.stopped}
-        if any(m in stopped for m in meets):
+        if meets and self._any_stopped(meets, known):
             if self._stuck_since is None:
                 self._stuck_since = t
         else:
@@ -747,6 +760,16 @@ class VOStrategy:
             got = self._polygons[id(shape)] = (shape,
                                                shapely.Polygon(np.asarray(shape, float)))
         return got[1]
+
+    def _any_stopped(self, meets: list[int], known: list[Sensed]) -> bool:
+        """Whether an obstacle of ``meets`` (indices) is sensed standing still in ``known``
+        (a zero sensed velocity, :attr:`Sensed.stopped`), from the arrays of ``known``."""
+        idx, _, v, _, _ = self._arrays(known)
+        still = idx[(v[:, 0] == 0.0) & (v[:, 1] == 0.0)]
+        if not len(still):
+            return False
+        still = set(still.tolist())
+        return any(m in still for m in meets)
 
     def _moving_kind(self, t: float, s: float, free: bool) -> DecisionKind:
         """``evade`` without a free candidate; ``accelerate`` from a move faster than cruise
