@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import math
 import os
 import signal
 import sqlite3
@@ -117,6 +118,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, required=True, help="folder for the files")
     ap.add_argument("--gwac", default=str(Path(sys.executable).with_name("gwac")))
     args = ap.parse_args(argv)
+    if args.rounds < 1 or len(set(args.workers)) != len(args.workers):
+        ap.error("--rounds must be >= 1 and the --workers counts distinct")
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
     if len(args.workers) == 1 and args.rounds == 1 and not args.ceiling:
         return one(args, args.workers[0], args.out)["exit"]
@@ -147,9 +150,13 @@ def main(argv: list[str] | None = None) -> int:
               f"| {args.runs / row['wall']:.2f} | {row['steady']:.2f} | {wall_r:.2f} "
               f"| {steady_r:.2f} | {ceil} |")
     for w, rs in ratios.items():
+        steady_rs = [r[1] for r in rs if not math.isnan(r[1])]
         print(f"{w} workers against {base}: whole command median "
               f"{statistics.median(r[0] for r in rs):.2f}x, steady median "
-              f"{statistics.median(r[1] for r in rs):.2f}x over {len(rs)} rounds")
+              + (f"{statistics.median(steady_rs):.2f}x" if steady_rs else "unknown")
+              + f" over {len(rs)} rounds"
+              + (f" ({len(rs) - len(steady_rs)} without a steady rate: samples too coarse)"
+                 if len(steady_rs) < len(rs) else ""))
     if args.ceiling:
         print(f"machine ceiling median {statistics.median(r['ceiling'][2] for r in table):.2f}x")
     return 0

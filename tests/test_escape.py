@@ -542,7 +542,7 @@ def test_the_first_step_keeps_the_cells_the_per_obstacle_check_keeps(seed, keep,
 
 
 def test_the_shape_caches_answer_by_value_whichever_array_asks():
-    from gwac.online.escape import _hull_and_radius, _stencil
+    from gwac.online.escape import _hull, _hull_and_radius, _stencil
 
     a = np.asarray(HEXAGON, dtype=float)
     b = a.copy()  # the same shape in another array
@@ -555,3 +555,11 @@ def test_the_shape_caches_answer_by_value_whichever_array_asks():
     assert _hull_and_radius(HEXAGON)[1] == ra  # a list, not an array: by value
     assert np.array_equal(_stencil(a, 0.5, 0.1), _stencil(b, 0.5, 0.1))
     assert _stencil(c, 0.5, 0.1).shape[0] > _stencil(a, 0.5, 0.1).shape[0]
+    # the same array with another need or cell: another stencil, each the one computed anew
+    from gwac.online.escape import _stencil_of
+
+    for need, cell in [(0.5, 0.1), (0.9, 0.1), (0.5, 0.2), (0.9, 0.2)]:
+        np.testing.assert_array_equal(_stencil(a, need, cell),
+                                      _stencil_of(_hull(a.copy()), need, cell))
+    assert _stencil(a, 0.9, 0.1).shape != _stencil(a, 0.5, 0.1).shape
+    assert _stencil(a, 0.5, 0.2).shape != _stencil(a, 0.5, 0.1).shape

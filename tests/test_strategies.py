@@ -388,3 +388,44 @@ def test_the_steering_evade_drives_a_way_out_where_the_fan_went_into_margins(see
             assert ev, t
             if b:
                 assert ev[0]["clearance"] >= margin - tol, (t, ev[0])
+
+
+def _people(rng, n, shape):
+    from gwac.online.route import Sensed
+
+    out = []
+    for _ in range(n):
+        v = rng.uniform(-1.5, 1.5, 2) if rng.random() < 0.7 else np.zeros(2)
+        out.append(Sensed(int(rng.integers(0, max(1, n // 2))), float(rng.uniform(-1, 0)),
+                          rng.uniform(0, 12, 2), v, shape))
+    return out
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_the_people_in_range_are_counted_over_the_first_of_the_steered_list(seed):
+    # the decision counts over the steered list (the sensed people, then their second
+    # predictions): the count of its first len(known) is the count of known alone
+    ctx = gwac.online.DynamicContext.from_problem(gwac.load_scenario("fig5"))
+    shape = np.array([[-0.25, -0.25], [0.25, -0.25], [0.25, 0.25], [-0.25, 0.25]])
+    rng = np.random.default_rng(seed)
+    known = _people(rng, int(rng.integers(0, 30)), shape)
+    extra = _people(rng, int(rng.integers(0, 10)), shape)
+    pos, t = rng.uniform(0, 12, 2), float(rng.uniform(0, 2))
+    alone = GwacStrategy(ctx, crowd=2).in_range(t, pos, known)
+    want = sum(np.hypot(*(ob.position(t) - pos)) <= ctx.sensor_range for ob in known)
+    assert alone == want
+    assert GwacStrategy(ctx, crowd=2).in_range(t, pos, known + extra, len(known)) == alone
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_an_obstacle_blocking_the_way_stands_still_as_its_sensing_says(seed):
+    from gwac.online.vo import VOStrategy
+
+    ctx = gwac.online.DynamicContext.from_problem(gwac.load_scenario("fig5"))
+    shape = np.array([[-0.25, -0.25], [0.25, -0.25], [0.25, 0.25], [-0.25, 0.25]])
+    rng = np.random.default_rng(seed)
+    # indices repeat (as a person's second prediction repeats it), some people stand
+    known = _people(rng, int(rng.integers(1, 30)), shape)
+    meets = [int(k) for k in rng.integers(0, 20, int(rng.integers(1, 5)))]
+    stopped = {ob.index for ob in known if ob.stopped}
+    assert VOStrategy(ctx)._any_stopped(meets, known) == any(m in stopped for m in meets)

@@ -421,10 +421,12 @@ def _first_step(ctx, reach, X, Y, pos, t0, t1, obs, hulls, keep, q0=None) -> np.
     move = float(np.max(np.hypot(*(C - pos).T)))
     if obs:
         q = _predicted(obs, t0) if q0 is None else np.asarray(q0, dtype=float)
+        if q.shape != (len(obs), 2):
+            raise ValueError(f"q0: one place per obstacle, got shape {q.shape}")
         rad = np.array([_radius(b.shape) for b in obs])
         sp = np.array([b.speed for b in obs])
         far = np.hypot(*(q - pos).T) - rad - move - sp * (t1 - t0)
-        close = np.flatnonzero(far <= keep + 1e-6)
+        close = np.flatnonzero(~(far > keep + 1e-6))  # (a NaN is measured, as it was)
         if len(close):
             # all the close obstacles' relative moves in one call (against a straight
             # constant-velocity motion the relative move is straight too)
