@@ -460,10 +460,13 @@ def test_only_the_crowd_steerings_last_resort_searches_the_fine_grid():
     _check_way(scn, ctx, ctx._escape_way, pos, 4)
 
 
-def test_the_crowd_steering_asks_for_the_fine_grid_and_wac_does_not(monkeypatch):
+def test_the_crowd_steering_and_wac_ask_for_the_fine_grid(monkeypatch):
     # the bar of the test above, now faster than the robot: no velocity is free, the
     # steering evades and its way out runs all four searches (none finds a way); W/A C's
-    # last resort, on the same scene without crowd steering, runs its three
+    # last resort, on the same scene without crowd steering, runs the four too (0.12.1),
+    # and three without LAST_RESORT_FINE_GRID
+    import importlib
+
     import gwac.online.escape as escape
     from gwac.online.decide import decide
     from gwac.online.route import Route
@@ -487,7 +490,13 @@ def test_the_crowd_steering_asks_for_the_fine_grid_and_wac_does_not(monkeypatch)
     grids.clear()
     ctx = DynamicContext.from_problem(scn)
     decide(ctx, 0.0, Route([pos, (19.0, 19.0)]), _known(scn))
-    assert grids and ESCAPE_FINE_GRID not in grids
+    assert grids.count(ESCAPE_FINE_GRID) == 1 and len(grids) == 4
+    grids.clear()
+    decide_module = importlib.import_module("gwac.online.decide")  # (the module, not the
+    monkeypatch.setattr(decide_module, "LAST_RESORT_FINE_GRID", False)  # function)
+    ctx = DynamicContext.from_problem(scn)
+    decide(ctx, 0.0, Route([pos, (19.0, 19.0)]), _known(scn))
+    assert len(grids) == 3 and ESCAPE_FINE_GRID not in grids
 
 
 def test_a_fine_grid_way_keeps_out_of_a_sharp_static_corner():

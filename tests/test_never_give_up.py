@@ -119,6 +119,21 @@ def test_four_obstacles_side_by_side_do_not_squeeze_the_robot():
     assert EventKind.EVADE in _kinds(run)
 
 
+def test_a_closing_pocket_beside_a_standing_obstacle_is_left_on_the_fine_grid():
+    # env1-like seed 15425 (gwac generate --like env1 --seed 15425, frozen), one of the three
+    # avoidable contacts of seeds 15 000-19 999 in 0.9.2-0.12.0: an obstacle has stopped,
+    # two others walk at it on either side of the robot's line, and for 3 s the evades moved
+    # the robot back and forth in the closing pocket until one squeezed it (0.15 m inside the
+    # 1.5 m margin). The last resort's fourth search, on the grid without slow diagonals,
+    # finds the way out (0.12.1).
+    scn = gwac.load_scenario(DATA / "online" / "env1-seed15425.yaml")
+    run = gwac.simulate(scn, method="exact")
+    assert run.status is RunStatus.REACHED and _ends_at_goal(run, scn)
+    assert run.audit.ok, run.audit.violations
+    assert run.audit.min_clearance >= scn.margin - 1e-6 * 100
+    assert EventKind.EVADE in _kinds(run)
+
+
 def _crowd(seed: int, n: int) -> gwac.Scenario:
     """A small random crowd crossing the robot's way (hexagon people, legs of 0.4 s)."""
     rng = np.random.default_rng(seed)

@@ -55,7 +55,12 @@ from .kinds import DecisionKind, EventKind
 from .maneuver import _evade, _keep_clear, _maneuver, _replan_around
 from .route import Route, Sensed
 
-__all__ = ["decide"]
+__all__ = ["decide", "LAST_RESORT_FINE_GRID"]
+
+#: whether the last resort's way out, when its three searches find none, searches once more
+#: on the grid of :data:`gwac.online.escape.ESCAPE_FINE_GRID` (the crowd steering's fourth
+#: search, :data:`gwac.online.strategy.STEER_FINE_GRID`) (docs/online.md)
+LAST_RESORT_FINE_GRID = True
 
 #: seconds (at least 10 sensing periods, :meth:`DynamicContext.look`) a waiting place must
 #: stay safe beyond the wait, and a last-resort standing place beyond the next period
@@ -232,7 +237,8 @@ def decide(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
         # place within the look-ahead): keep the greatest clearance and decide again soon,
         # while moves with clearance still exist, not when the threat is here.
         # a way out searched in space and time, else the fan of straight moves
-        d = _escape(ctx, t0, route, known, j) or _keep_clear(ctx, t0, route, known, j)
+        d = (_escape(ctx, t0, route, known, j, fine_grid=LAST_RESORT_FINE_GRID)
+             or _keep_clear(ctx, t0, route, known, j))
         return _with_conflict(d, conflict, meets)
     if k1 < 0:
         ev = {"kind": EventKind.WAIT, "obstacle": j, "duration": float(ctx.period), "at": _pt(pos)}

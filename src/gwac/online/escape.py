@@ -56,9 +56,9 @@ slow robot among long obstacles): the allowance for what happens between two che
 with the step (at 5 m/s and a 0.1 s period, from 0.25 m plus the obstacles' share to a
 quarter of that), and narrower ways count. The crowd steering's evade (``fine_grid``)
 searches a fourth time when that fails too: the same steps, on the grid of
-:data:`ESCAPE_FINE_GRID`. W/A C's last resort does not (where the robot never steers, its
-runs are as before; in a crowd scene it may keep to the rest of a way the steering found,
-checked again as any kept way is).
+:data:`ESCAPE_FINE_GRID`; so does W/A C's last resort since 0.12.1
+(:data:`gwac.online.decide.LAST_RESORT_FINE_GRID`). In a crowd scene W/A C may keep to the
+rest of a way the steering found, checked again as any kept way is.
 """
 
 from __future__ import annotations
