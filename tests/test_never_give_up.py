@@ -111,7 +111,12 @@ def test_four_obstacles_side_by_side_do_not_squeeze_the_robot():
     # In a pocket between an enlarged static obstacle and four obstacles walking past, no
     # straight move of the fallback's fan kept the margin (it dithered, and two of them
     # squeezed it, 0.057 m deep); the space-time search finds the way out (0.9.0).
-    scn = gwac.load_scenario(DATA / "online" / "env1-seed1692.yaml")
+    _left_by_an_evade("env1-seed1692.yaml")
+
+
+def _left_by_an_evade(name: str) -> None:
+    """The frozen scene ``name`` reaches its goal with a clean audit, having evaded."""
+    scn = gwac.load_scenario(DATA / "online" / name)
     run = gwac.simulate(scn, method="exact")
     assert run.status is RunStatus.REACHED and _ends_at_goal(run, scn)
     assert run.audit.ok, run.audit.violations
@@ -126,12 +131,7 @@ def test_a_closing_pocket_beside_a_standing_obstacle_is_left_on_the_fine_grid():
     # the robot back and forth in the closing pocket until one squeezed it (0.15 m inside the
     # 1.5 m margin). The last resort's fourth search, on the grid without slow diagonals,
     # finds the way out (0.12.1).
-    scn = gwac.load_scenario(DATA / "online" / "env1-seed15425.yaml")
-    run = gwac.simulate(scn, method="exact")
-    assert run.status is RunStatus.REACHED and _ends_at_goal(run, scn)
-    assert run.audit.ok, run.audit.violations
-    assert run.audit.min_clearance >= scn.margin - 1e-6 * 100
-    assert EventKind.EVADE in _kinds(run)
+    _left_by_an_evade("env1-seed15425.yaml")
 
 
 def _crowd(seed: int, n: int) -> gwac.Scenario:

@@ -390,7 +390,10 @@ def test_the_steering_evade_drives_a_way_out_where_the_fan_went_into_margins(see
                 assert ev[0]["clearance"] >= margin - tol, (t, ev[0])
 
 
-def _people(rng, n, shape):
+SQUARE = np.array([[-0.25, -0.25], [0.25, -0.25], [0.25, 0.25], [-0.25, 0.25]])
+
+
+def _people(rng, n, shape=SQUARE):
     from gwac.online.route import Sensed
 
     out = []
@@ -406,10 +409,9 @@ def test_the_people_in_range_are_counted_over_the_first_of_the_steered_list(seed
     # the decision counts over the steered list (the sensed people, then their second
     # predictions): the count of its first len(known) is the count of known alone
     ctx = gwac.online.DynamicContext.from_problem(gwac.load_scenario("fig5"))
-    shape = np.array([[-0.25, -0.25], [0.25, -0.25], [0.25, 0.25], [-0.25, 0.25]])
     rng = np.random.default_rng(seed)
-    known = _people(rng, int(rng.integers(0, 30)), shape)
-    extra = _people(rng, int(rng.integers(0, 10)), shape)
+    known = _people(rng, int(rng.integers(0, 30)))
+    extra = _people(rng, int(rng.integers(0, 10)))
     pos, t = rng.uniform(0, 12, 2), float(rng.uniform(0, 2))
     alone = GwacStrategy(ctx, crowd=2).in_range(t, pos, known)
     want = sum(np.hypot(*(ob.position(t) - pos)) <= ctx.sensor_range for ob in known)
@@ -422,10 +424,9 @@ def test_an_obstacle_blocking_the_way_stands_still_as_its_sensing_says(seed):
     from gwac.online.vo import VOStrategy
 
     ctx = gwac.online.DynamicContext.from_problem(gwac.load_scenario("fig5"))
-    shape = np.array([[-0.25, -0.25], [0.25, -0.25], [0.25, 0.25], [-0.25, 0.25]])
     rng = np.random.default_rng(seed)
     # indices repeat (as a person's second prediction repeats it), some people stand
-    known = _people(rng, int(rng.integers(1, 30)), shape)
+    known = _people(rng, int(rng.integers(1, 30)))
     meets = [int(k) for k in rng.integers(0, 20, int(rng.integers(1, 5)))]
     stopped = {ob.index for ob in known if ob.stopped}
     assert VOStrategy(ctx)._any_stopped(meets, known) == any(m in stopped for m in meets)
