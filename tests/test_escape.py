@@ -521,11 +521,11 @@ def test_a_fine_grid_way_keeps_out_of_a_sharp_static_corner():
 
 
 @settings(max_examples=60, deadline=None)
-@given(st.integers(0, 2**32 - 1), st.floats(0.05, 1.0), st.booleans())
-def test_the_first_step_keeps_the_cells_the_per_obstacle_check_keeps(seed, keep, given_q0):
+@given(st.integers(0, 2**32 - 1), st.floats(0.05, 1.0))
+def test_the_first_step_keeps_the_cells_the_per_obstacle_check_keeps(seed, keep):
     # the first step measures all the close obstacles in one call; each cell must come out
     # as the plain loop over the obstacles, one exact check each (_move_gaps), has it
-    from gwac.online.escape import _first_step, _hull, _move_gaps, _predicted
+    from gwac.online.escape import _first_step, _hull, _move_gaps
 
     rng = np.random.default_rng(seed)
     scn = _scene((6.0, 6.0), [], [])
@@ -539,8 +539,7 @@ def test_the_first_step_keeps_the_cells_the_per_obstacle_check_keeps(seed, keep,
     X, Y = np.meshgrid(pos[0] + ax, pos[1] + ax)
     reach = rng.random(X.shape) < 0.7
     t0 = 0.0
-    got = _first_step(ctx, reach, X, Y, pos, t0, t0 + 0.1, known, hulls, keep,
-                      _predicted(known, t0) if given_q0 else None)
+    got = _first_step(ctx, reach, X, Y, pos, t0, t0 + 0.1, known, hulls, keep)
     want = reach.copy()
     js, iis = np.nonzero(reach)
     C = np.column_stack([X[js, iis], Y[js, iis]])

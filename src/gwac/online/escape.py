@@ -75,7 +75,7 @@ from ._kernels import reach_sets, trace_cells
 from .context import DynamicContext
 from .decision import Decision, _pt
 from .kinds import DecisionKind, EventKind
-from .route import Route, Sensed
+from .route import Route, Sensed, motion_arrays
 
 __all__ = ["ESCAPE_FINE_GRID", "ESCAPE_FINE_SUBSTEPS", "ESCAPE_HORIZON", "ESCAPE_MAX_NEAR",
            "ESCAPE_SPARE", "escape_path"]
@@ -234,7 +234,7 @@ def escape_path(ctx: DynamicContext, t0: float, pos, known: list[Sensed],
     reach = np.zeros_like(free)  # (nothing beyond the window is within a step)
     win = (slice(j0, j1), slice(i0, i1))
     reach[win] = (np.hypot(X[win] - pos[0], Y[win] - pos[1]) <= step * (1 + 1e-12)) & free[win]
-    reach = _first_step(ctx, reach, X, Y, pos, t0, t0 + dt, obs, hulls, keep, Q0)
+    reach = _first_step(ctx, reach, X, Y, pos, t0, t0 + dt, obs, hulls, keep)
     # then, compiled, on rows of bits (64 cells a word): each step's set the free cells
     # within a move of the last one's (the first step's: those above), less the cells within
     # ``need`` of a hull at the step's end (the obstacles' stencils), so that a step that
@@ -284,19 +284,15 @@ def _unpack(rows: np.ndarray, size: int) -> np.ndarray:
 def _geom(hull: np.ndarray):
     """The shapely geometry of a hull (a point or a segment when it has no area); made
     once per hull array (the hulls are cached, :func:`_hull_and_radius`)."""
-    got = _GEOMS.get(id(hull))
-    if got is not None and got[0] is hull:
-        return got[1]
+    return _by_identity(_GEOMS, hull, (), _geom_of)
+
+
+def _geom_of(hull: np.ndarray):
     import shapely
 
     if len(hull) >= 3:
-        g = shapely.Polygon(hull)
-    else:
-        g = shapely.LineString(hull) if len(hull) == 2 else shapely.Point(hull[0])
-    if len(_GEOMS) > 4096:
-        _GEOMS.clear()
-    _GEOMS[id(hull)] = (hull, g)
-    return g
+        return shapely.Polygon(hull)
+    return shapely.LineString(hull) if len(hull) == 2 else shapely.Point(hull[0])
 
 
 def _stencil_stack(stencils: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
@@ -323,9 +319,10 @@ def _hull_and_radius(shape) -> tuple[np.ndarray, float]:
     people share a few shapes (by value), and a shape array is asked for again and again
     (by identity, the cheaper look-up, checked against the array itself: shape arrays, the
     scene's, are not changed in place)."""
-    by_id = _HULLS_BY_ID.get(id(shape))
-    if by_id is not None and by_id[0] is shape:
-        return by_id[1]
+    return _by_identity(_HULLS_BY_ID, shape, (), _hull_by_value)
+
+
+def _hull_by_value(shape) -> tuple[np.ndarray, float]:
     arr = np.ascontiguousarray(shape, dtype=float)
     key = arr.tobytes()
     got = _HULLS.get(key)
@@ -334,11 +331,23 @@ def _hull_and_radius(shape) -> tuple[np.ndarray, float]:
             _HULLS.clear()
         h = convex_hull(arr)
         got = _HULLS[key] = (h, float(np.max(np.hypot(*h.T))))
-    if isinstance(shape, np.ndarray):
-        if len(_HULLS_BY_ID) > 4096:
-            _HULLS_BY_ID.clear()
-        _HULLS_BY_ID[id(shape)] = (shape, got)  # (the array kept: its id stays its own)
     return got
+
+
+def _by_identity(cache: dict, obj, args: tuple, make):
+    """``make(obj, *args)``, cached under ``(id(obj), *args)`` while ``obj`` is the array
+    asked for (the entry keeps it, so that its id stays its own; other objects are not
+    cached this way)."""
+    key = (id(obj), *args)
+    got = cache.get(key)
+    if got is not None and got[0] is obj:
+        return got[1]
+    value = make(obj, *args)
+    if isinstance(obj, np.ndarray):
+        if len(cache) > 4096:
+            cache.clear()
+        cache[key] = (obj, value)
+    return value
 
 
 def _hull(shape) -> np.ndarray:
@@ -354,9 +363,10 @@ def _stencil(shape, need: float, cell: float) -> np.ndarray:
     """The cells to clear around an obstacle whose reference point is at the centre cell:
     those within ``need`` of its hull, for any place of the reference point in that cell (its
     distance to the centre is at most half a diagonal, which the stencil adds). Cached."""
-    by_id = _STENCILS_BY_ID.get((id(shape), need, cell))
-    if by_id is not None and by_id[0] is shape:
-        return by_id[1]
+    return _by_identity(_STENCILS_BY_ID, shape, (need, cell), _stencil_by_value)
+
+
+def _stencil_by_value(shape, need: float, cell: float) -> np.ndarray:
     arr = np.ascontiguousarray(shape, dtype=float)
     key = (arr.tobytes(), need, cell)
     st = _STENCILS.get(key)
@@ -364,10 +374,6 @@ def _stencil(shape, need: float, cell: float) -> np.ndarray:
         if len(_STENCILS) > 4096:
             _STENCILS.clear()
         st = _STENCILS[key] = _stencil_of(_hull(arr), need, cell)
-    if isinstance(shape, np.ndarray):
-        if len(_STENCILS_BY_ID) > 4096:
-            _STENCILS_BY_ID.clear()
-        _STENCILS_BY_ID[(id(shape), need, cell)] = (shape, st)  # (the array kept)
     return st
 
 
@@ -396,18 +402,13 @@ def _move_gaps(b: Sensed, hull: np.ndarray, A, ta, B, tb) -> np.ndarray:
 def _predicted(known: list[Sensed], t: float) -> np.ndarray:
     """(n, 2): each obstacle's predicted reference point at ``t``, ``q + v * (t - t_b)``
     (the arithmetic of :meth:`Sensed.position`, for all at once)."""
-    if not known:
-        return np.zeros((0, 2))
-    q = np.array([b.q for b in known], dtype=float).reshape(-1, 2)
-    v = np.array([b.v for b in known], dtype=float).reshape(-1, 2)
-    ts = np.fromiter((b.t for b in known), dtype=float, count=len(known))
+    q, v, ts = motion_arrays(known)
     return q + v * (t - ts)[:, None]
 
 
-def _first_step(ctx, reach, X, Y, pos, t0, t1, obs, hulls, keep, q0=None) -> np.ndarray:
+def _first_step(ctx, reach, X, Y, pos, t0, t1, obs, hulls, keep) -> np.ndarray:
     """The cells of ``reach`` that the straight move from ``pos`` (at ``t0``) to their centre
-    (at ``t1``) reaches keeping ``keep`` from every obstacle, and clear of the statics
-    (``q0``: the obstacles' predicted reference points at ``t0``, when known)."""
+    (at ``t1``) reaches keeping ``keep`` from every obstacle, and clear of the statics."""
     import shapely
 
     js, iis = np.nonzero(reach)
@@ -420,28 +421,22 @@ def _first_step(ctx, reach, X, Y, pos, t0, t1, obs, hulls, keep, q0=None) -> np.
     # >= keep: only the others are measured (with a micrometre to spare over rounding)
     move = float(np.max(np.hypot(*(C - pos).T)))
     if obs:
-        q = _predicted(obs, t0) if q0 is None else np.asarray(q0, dtype=float)
-        if q.shape != (len(obs), 2):
-            raise ValueError(f"q0: one place per obstacle, got shape {q.shape}")
+        q, v, ts = motion_arrays(obs)
+        qa = q + v * (t0 - ts)[:, None]                         # predicted at t0, t1
         rad = np.array([_radius(b.shape) for b in obs])
         sp = np.array([b.speed for b in obs])
-        far = np.hypot(*(q - pos).T) - rad - move - sp * (t1 - t0)
+        far = np.hypot(*(qa - pos).T) - rad - move - sp * (t1 - t0)
         close = np.flatnonzero(~(far > keep + 1e-6))  # (a NaN is measured, as it was)
         if len(close):
             # all the close obstacles' relative moves in one call (against a straight
             # constant-velocity motion the relative move is straight too)
-            b = [obs[k] for k in close]
-            bq = np.array([o.q for o in b], dtype=float)
-            bv = np.array([o.v for o in b], dtype=float)
-            bt = np.array([o.t for o in b], dtype=float)
-            qa = bq + bv * (t0 - bt)[:, None]                      # (m, 2)
-            qb = bq + bv * (t1 - bt)[:, None]
-            ra = np.broadcast_to((pos - qa)[:, None, :], (len(b), len(C), 2))
+            qb = q[close] + v[close] * (t1 - ts[close])[:, None]
+            ra = np.broadcast_to((pos - qa[close])[:, None, :], (len(close), len(C), 2))
             rb = C[None, :, :] - qb[:, None, :]                  # (m, nC, 2)
             lines = shapely.linestrings(np.stack([ra, rb], axis=2).reshape(-1, 2, 2))
             geoms = np.repeat(np.array([_geom(hulls[k]) for k in close], dtype=object),
                               len(C))
-            gaps = shapely.distance(lines, geoms).reshape(len(b), len(C))
+            gaps = shapely.distance(lines, geoms).reshape(len(close), len(C))
             ok &= np.all(gaps >= keep, axis=0)
     if ctx.static_packed.count:
         sel = np.flatnonzero(ok)
@@ -514,9 +509,8 @@ def _within(known: list[Sensed], A: np.ndarray, B: np.ndarray, keep: float) -> l
     the hull's radius) with a micrometre to spare over rounding."""
     if not known:
         return []
-    q = np.array([b.q for b in known], dtype=float)[:, None, :]      # (n, 1, 2)
-    v = np.array([b.v for b in known], dtype=float)[:, None, :]
-    ts = np.array([b.t for b in known], dtype=float)[:, None, None]
+    q, v, ts = motion_arrays(known)
+    q, v, ts = q[:, None, :], v[:, None, :], ts[:, None, None]       # (n, 1, 2), (n, 1, 1)
     ra = A[None, :, 1:] - (q + v * (A[None, :, :1] - ts))             # (n, pieces, 2)
     rb = B[None, :, 1:] - (q + v * (B[None, :, :1] - ts))
     d = rb - ra
@@ -557,7 +551,7 @@ def _escape(ctx: DynamicContext, t0: float, route: Route, known: list[Sensed],
     v_ob = max((b.speed for b in known), default=0.0)
     if gate and len(known) > ESCAPE_MAX_NEAR:
         reach = ctx.margin + (ctx.max_speed + v_ob) * ESCAPE_HORIZON + ctx.period * ctx.max_speed
-        q = np.array([b.position(t0) for b in known])
+        q = _predicted(known, t0)
         rad = np.array([_radius(b.shape) for b in known])
         if np.count_nonzero(np.hypot(*(q - pos).T) <= reach + rad) > ESCAPE_MAX_NEAR:
             return None  # a crowd: the fan (the search's cost grows with the people near)

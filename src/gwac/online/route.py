@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Sensed", "Route"]
+__all__ = ["Sensed", "Route", "motion_arrays"]
 
 
 @dataclass
@@ -69,6 +69,32 @@ class Sensed:
             ``q + v * (t - self.t)``.
         """
         return self.q + self.v * (t - self.t)
+
+
+def motion_arrays(known: list[Sensed]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The reference points, velocities and sensing times of ``known`` as arrays.
+
+    Parameters
+    ----------
+    known : list of Sensed
+
+    Returns
+    -------
+    q, v : numpy.ndarray, shape (n, 2)
+    t : numpy.ndarray, shape (n,)
+        Built from each sensing's :attr:`Sensed.row` (one conversion for all three).
+
+    Examples
+    --------
+    >>> sq = np.zeros((4, 2))
+    >>> q, v, t = motion_arrays([Sensed(0, 0.5, np.array([1.0, 2.0]), np.array([0.0, -1.0]),
+    ...                                 sq)])
+    >>> q.tolist(), v.tolist(), t.tolist()
+    ([[1.0, 2.0]], [[0.0, -1.0]], [0.5])
+    """
+    qvt = np.array([ob.row for ob in known], dtype=float).reshape(-1, 5)
+    return (np.ascontiguousarray(qvt[:, 0:2]), np.ascontiguousarray(qvt[:, 2:4]),
+            np.ascontiguousarray(qvt[:, 4]))
 
 
 class Route:

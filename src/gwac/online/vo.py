@@ -83,7 +83,7 @@ from ._kernels import contact_keys, min_gaps
 from .context import DynamicContext
 from .decision import Decision, _pt
 from .kinds import DecisionKind, EventKind
-from .route import Route, Sensed
+from .route import Route, Sensed, motion_arrays
 
 __all__ = ["VOStrategy"]
 
@@ -312,10 +312,7 @@ class VOStrategy:
         got = self._known_arrs.get(key)
         if got is None:
             idx = np.fromiter((ob.index for ob in known), dtype=np.int64, count=len(known))
-            qvt = np.array([ob.row for ob in known], dtype=float).reshape(-1, 5)
-            q = np.ascontiguousarray(qvt[:, 0:2])
-            v = np.ascontiguousarray(qvt[:, 2:4])
-            ts = np.ascontiguousarray(qvt[:, 4])
+            q, v, ts = motion_arrays(known)
             rows = self._hull_rows(known)
             if len(self._known_arrs) >= 2:
                 del self._known_arrs[next(iter(self._known_arrs))]  # the older one
