@@ -18,7 +18,9 @@ worker count in turn, R times (1, 2, 1, 2, ...: a change in the machine's load f
 of them alike), each in ``OUT/wW-rK/``, and a table gives per run the whole command's wall
 time and its *steady* throughput (rows per second between the samples at which a tenth and
 nine tenths of the rows were written, leaving out the cluster's start and the last tasks),
-then per round the ratios of each worker count to the first one, and their medians.
+then per round the ratios of each worker count to the first one, and their medians. With
+several ``--gwac`` commands (e.g. a script running another source tree) each runs with each
+worker count in every round, and the ratios are against the first command's first count.
 ``--ceiling`` measures before each round what the machine itself gives: a pure-Python loop
 (no numpy, no I/O) timed alone and then as two processes at once; ``2 * alone / slower of
 the two`` is the most that two processes could get out of its two cores at that hour.
@@ -29,6 +31,8 @@ Usage::
     .venv/bin/python benchmarks/bench_scale.py --runs 200 --workers 1 --out /tmp/scale1
     .venv/bin/python benchmarks/bench_scale.py --runs 200 --workers 1 2 --rounds 3 \
         --ceiling --sample 1 --out /tmp/pairs
+    .venv/bin/python benchmarks/bench_scale.py --runs 200 --workers 1 2 --rounds 3 \
+        --gwac .venv/bin/gwac /tmp/gwac-old --sample 1 --out /tmp/pairs
 """
 
 from __future__ import annotations
@@ -116,30 +120,42 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--strategy", default="gwac")
     ap.add_argument("--sample", type=float, default=5.0, help="seconds between samples")
     ap.add_argument("--out", type=Path, required=True, help="folder for the files")
-    ap.add_argument("--gwac", default=str(Path(sys.executable).with_name("gwac")))
+    ap.add_argument("--gwac", nargs="+", default=[str(Path(sys.executable).with_name("gwac"))],
+                    help="the gwac command (several: each with each worker count, in turn; "
+                         "the ratios are against the first one's first worker count)")
     args = ap.parse_args(argv)
     if args.rounds < 1 or len(set(args.workers)) != len(args.workers):
         ap.error("--rounds must be >= 1 and the --workers counts distinct")
+    if len(set(args.gwac)) != len(args.gwac):
+        ap.error("--gwac: the commands must be distinct")
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
-    if len(args.workers) == 1 and args.rounds == 1 and not args.ceiling:
+    if len(args.workers) == 1 and len(args.gwac) == 1 and args.rounds == 1 \
+            and not args.ceiling:
         return one(args, args.workers[0], args.out)["exit"]
+    # a configuration: its label, its gwac command and its worker count
+    configs = [(str(w) if len(args.gwac) == 1 else f"{w} (gwac {i + 1})", g, w)
+               for i, g in enumerate(args.gwac) for w in args.workers]
+    if len(args.gwac) > 1:
+        for i, g in enumerate(args.gwac):
+            print(f"gwac {i + 1}: {g}")
     table = []
     for k in range(1, args.rounds + 1):
         ceil = ceiling() if args.ceiling else None
         if ceil is not None:
             print(f"round {k}: a pure-Python loop alone {ceil[0]:.2f} s, two at once "
                   f"{ceil[1]:.2f} s: ceiling {ceil[2]:.2f}x", flush=True)
-        for w in args.workers:
-            print(f"round {k}, {w} workers:", flush=True)
-            got = one(args, w, args.out / f"w{w}-r{k}")
+        for c, (label, g, w) in enumerate(configs):
+            print(f"round {k}, {label} workers:", flush=True)
+            got = one(args, w, args.out / (f"w{w}-r{k}" if len(args.gwac) == 1
+                                           else f"c{c}-w{w}-r{k}"), gwac=g)
             if got["exit"]:
                 return got["exit"]
-            table.append({"round": k, "workers": w, "ceiling": ceil, **got})
-    base = args.workers[0]
+            table.append({"round": k, "workers": label, "ceiling": ceil, **got})
+    base = configs[0][0]
     print("\n| round | workers | wall s | runs/s | steady rows/s | wall ratio | steady ratio "
           "| ceiling |")
     print("|---|---|---|---|---|---|---|---|")
-    ratios: dict[int, list[tuple[float, float]]] = {w: [] for w in args.workers[1:]}
+    ratios: dict[str, list[tuple[float, float]]] = {c[0]: [] for c in configs[1:]}
     for row in table:
         ref = next(r for r in table if r["round"] == row["round"] and r["workers"] == base)
         wall_r, steady_r = ref["wall"] / row["wall"], row["steady"] / ref["steady"]
@@ -162,9 +178,10 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-def one(args, workers: int, out: Path) -> dict:
-    """One ``gwac bench run`` of the experiment with ``workers`` workers, into ``out``;
-    its report printed, and its exit status, wall time and steady throughput."""
+def one(args, workers: int, out: Path, gwac: str | None = None) -> dict:
+    """One ``gwac bench run`` of the experiment with ``workers`` workers, into ``out``
+    (``gwac``: the command, default the first of ``--gwac``); its report printed, and its
+    exit status, wall time and steady throughput."""
     half = args.runs // 2
     out.mkdir(parents=True, exist_ok=True)
     exp_file = out / "experiment.yaml"
@@ -178,7 +195,7 @@ def one(args, workers: int, out: Path) -> dict:
     start = time.perf_counter()
     # the run in its own process group, which goes with this script: a stopped script must
     # not leave a client (and its cluster) writing the database behind it
-    child = subprocess.Popen([args.gwac, "bench", "run", str(exp_file), "--out", str(db),
+    child = subprocess.Popen([gwac or args.gwac[0], "bench", "run", str(exp_file), "--out", str(db),
                               "--workers", str(workers), "--quiet"],
                              start_new_session=True)
     proc = psutil.Process(child.pid)

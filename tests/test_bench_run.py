@@ -19,7 +19,13 @@ from gwac import plan, simulate
 from gwac.bench import adapters as adapters_mod
 from gwac.bench import experiment_from_dict, load_experiment
 from gwac.bench.adapters import adapter_for, plan_exact, plan_ga, simulate_strategy, skip_reason
-from gwac.bench.runner import INSTALL_HINT, execute_run, run_experiment
+from gwac.bench.runner import (
+    CLUSTER_CONFIG,
+    INSTALL_HINT,
+    _client,
+    execute_run,
+    run_experiment,
+)
 from gwac.cli import main
 from gwac.evaluation import time_optimal_arrival
 from gwac.maps.generate import generate_scene
@@ -429,6 +435,28 @@ def test_an_experiment_runs_on_a_local_cluster_into_the_database(ran):
     assert sum("pyvisgraph" in ln and "skipped" in ln for ln in lines) == 1
     assert sum(ln.startswith("[") for ln in lines) == 4
     assert "4 runs" in out and "2 skipped" in out
+
+
+def _worker_settings():
+    import dask
+
+    return {k: dask.config.get(k) for k in CLUSTER_CONFIG}
+
+
+def test_the_local_cluster_runs_with_its_quiet_settings_and_leaves_ours_alone():
+    distributed = pytest.importorskip("distributed")
+    import dask
+
+    before = {k: dask.config.get(k) for k in CLUSTER_CONFIG}
+    assert before["distributed.worker.profile.enabled"] is True  # Dask's default
+    client, cluster = _client(distributed, 1, None)
+    try:
+        (got,) = client.run(_worker_settings).values()
+    finally:
+        client.close()
+        cluster.close()
+    assert got == CLUSTER_CONFIG  # the worker process has them
+    assert {k: dask.config.get(k) for k in CLUSTER_CONFIG} == before  # this process not
 
 
 def test_resume_runs_nothing_that_is_already_there(ran):

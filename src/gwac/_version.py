@@ -1,3 +1,3 @@
 """The package version (kept apart so that ``gwac --version`` imports nothing heavy)."""
 
-__version__ = "0.12.1"
+__version__ = "0.12.2"

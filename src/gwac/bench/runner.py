@@ -43,7 +43,7 @@ from ..errors import GwacError, OptionError
 from .adapters import adapter_for, skip_reason
 from .ompldb import BenchmarkDB
 
-__all__ = ["BenchSetupError", "BenchSummary", "BATCH_MAX", "COMMIT_EVERY_S",
+__all__ = ["BenchSetupError", "BenchSummary", "BATCH_MAX", "CLUSTER_CONFIG", "COMMIT_EVERY_S",
            "IN_FLIGHT_PER_WORKER", "batch_size", "execute_run", "execute_runs", "run_experiment",
            "INSTALL_HINT"]
 
@@ -214,7 +214,28 @@ def _import_distributed():
     return distributed
 
 
+#: Dask settings of the cluster ``gwac bench run`` starts (and of its client): its
+#: housekeeping less often, and no statistical profiler in the workers (a thread sampling
+#: every 10 ms, for the dashboard, which is off). An idle local cluster of 2 workers took
+#: 2.3-2.9 s of CPU per 20 s with Dask's defaults and 0.4 s with these; on a machine whose
+#: every core runs a worker, that CPU is taken from the runs.
+CLUSTER_CONFIG = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.worker.memory.monitor-interval": "1s",
+}
+
+
 def _client(distributed, workers: int | None, scheduler: str | None):
+    """A client of ``scheduler``, or of a new local cluster (returned too, to close)."""
+    import dask
+
+    with dask.config.set(CLUSTER_CONFIG):  # read as the cluster and the client start
+        return _connect(distributed, workers, scheduler)
+
+
+def _connect(distributed, workers: int | None, scheduler: str | None):
     if scheduler is not None:
         try:
             return distributed.Client(scheduler, timeout="20s"), None
