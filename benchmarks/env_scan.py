@@ -17,6 +17,13 @@ Usage::
     PYTHONPATH=/tmp/old/src .venv/bin/python benchmarks/env_scan.py --seeds 5000 15000 \\
         --json old.json
     .venv/bin/python benchmarks/env_scan.py --compare old.json new.json
+    .venv/bin/python benchmarks/env_scan.py --seeds 5000 15000 --crowd 2 --json c2.json
+    .venv/bin/python benchmarks/env_scan.py --seeds 5000 15000 --only new.json --json lr.json
+
+``--crowd N`` runs the same scenes with ``planner.dynamic.crowd: N`` (the crowd steering
+whenever N or more moving obstacles are in range); ``--only ROWS.json`` runs only the runs
+that came to the last resort in an earlier scan (the others never reach W/A C's last
+resort code, so a change there leaves them as they were).
 """
 
 from __future__ import annotations
@@ -32,14 +39,19 @@ from multiprocessing import Pool
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 
-def _one(job: tuple[str, int]) -> tuple[str, dict]:
+def _one(job: tuple[str, int, int | None]) -> tuple[str, dict]:
     import numpy as np
 
     import gwac
     from gwac.maps.generate import generate_scene
 
-    kind, seed = job
-    run = gwac.simulate(generate_scene(kind, seed=seed), method="exact")
+    kind, seed, crowd = job
+    scn = generate_scene(kind, seed=seed)
+    if crowd is not None:  # as `planner: {dynamic: {crowd: N}}` in the scene file
+        dyn = scn.planner.dynamic.model_copy(update={"crowd": crowd})
+        scn = scn.model_copy(update={"planner": scn.planner.model_copy(
+            update={"dynamic": dyn})})
+    run = gwac.simulate(scn, method="exact")
     traj = np.ascontiguousarray(run.trajectory)
     return f"{kind}-{seed}", {
         "status": str(run.status), "avoidable": len(run.audit.avoidable),
@@ -88,6 +100,11 @@ def main(argv=None) -> int:
     ap.add_argument("--seeds", type=int, nargs=2, metavar=("FROM", "TO"), default=[0, 5000],
                     help="seeds FROM .. TO-1 of each of env1 and env2 (default 0 5000)")
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--crowd", type=int, default=None, metavar="N",
+                    help="steer in a crowd of N or more in range (the scenes' "
+                         "planner.dynamic.crowd; default theirs: never)")
+    ap.add_argument("--only", metavar="ROWS.json",
+                    help="only the runs of this --json output that came to the last resort")
     ap.add_argument("--json", help="write the rows here")
     ap.add_argument("--compare", nargs=2, metavar=("OLD", "NEW"),
                     help="compare two --json outputs (no runs)")
@@ -102,7 +119,14 @@ def main(argv=None) -> int:
         print(summary(b))
         print(compare(a, b))
         return 0
-    jobs = [(kind, s) for s in range(*args.seeds) for kind in ("env1", "env2")]
+    jobs = [(kind, s, args.crowd) for s in range(*args.seeds) for kind in ("env1", "env2")]
+    if args.only:
+        try:
+            keep = {k for k, r in json.load(open(args.only)).items() if r["last_resort"]}
+        except (OSError, ValueError, KeyError, AttributeError) as exc:
+            print(f"env_scan: --only {args.only}: {exc}", file=sys.stderr)
+            return 2
+        jobs = [j for j in jobs if f"{j[0]}-{j[1]}" in keep]
     rows: dict = {}
     t0 = time.perf_counter()
     with Pool(args.workers) as pool:
