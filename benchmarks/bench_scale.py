@@ -20,7 +20,9 @@ time and its *steady* throughput (rows per second between the samples at which a
 nine tenths of the rows were written, leaving out the cluster's start and the last tasks),
 then per round the ratios of each worker count to the first one, and their medians. With
 several ``--gwac`` commands (e.g. a script running another source tree) each runs with each
-worker count in every round, and the ratios are against the first command's first count.
+worker count in every round (the commands' order turning from round to round, the folders
+``OUT/gG-wW-rK/``): each command's worker counts against its own first one, and each
+command against the first at the same worker count.
 ``--ceiling`` measures before each round what the machine itself gives: a pure-Python loop
 (no numpy, no I/O) timed alone and then as two processes at once; ``2 * alone / slower of
 the two`` is the most that two processes could get out of its two cores at that hour.
@@ -121,21 +123,18 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--sample", type=float, default=5.0, help="seconds between samples")
     ap.add_argument("--out", type=Path, required=True, help="folder for the files")
     ap.add_argument("--gwac", nargs="+", default=[str(Path(sys.executable).with_name("gwac"))],
-                    help="the gwac command (several: each with each worker count, in turn; "
-                         "the ratios are against the first one's first worker count)")
+                    help="the gwac command (several: each with each worker count in every "
+                         "round, their order turning from round to round)")
     args = ap.parse_args(argv)
     if args.rounds < 1 or len(set(args.workers)) != len(args.workers):
         ap.error("--rounds must be >= 1 and the --workers counts distinct")
     if len(set(args.gwac)) != len(args.gwac):
         ap.error("--gwac: the commands must be distinct")
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
-    if len(args.workers) == 1 and len(args.gwac) == 1 and args.rounds == 1 \
-            and not args.ceiling:
+    multi = len(args.gwac) > 1
+    if len(args.workers) == 1 and not multi and args.rounds == 1 and not args.ceiling:
         return one(args, args.workers[0], args.out)["exit"]
-    # a configuration: its label, its gwac command and its worker count
-    configs = [(str(w) if len(args.gwac) == 1 else f"{w} (gwac {i + 1})", g, w)
-               for i, g in enumerate(args.gwac) for w in args.workers]
-    if len(args.gwac) > 1:
+    if multi:
         for i, g in enumerate(args.gwac):
             print(f"gwac {i + 1}: {g}")
     table = []
@@ -144,30 +143,49 @@ def main(argv: list[str] | None = None) -> int:
         if ceil is not None:
             print(f"round {k}: a pure-Python loop alone {ceil[0]:.2f} s, two at once "
                   f"{ceil[1]:.2f} s: ceiling {ceil[2]:.2f}x", flush=True)
-        for c, (label, g, w) in enumerate(configs):
-            print(f"round {k}, {label} workers:", flush=True)
-            got = one(args, w, args.out / (f"w{w}-r{k}" if len(args.gwac) == 1
-                                           else f"c{c}-w{w}-r{k}"), gwac=g)
-            if got["exit"]:
-                return got["exit"]
-            table.append({"round": k, "workers": label, "ceiling": ceil, **got})
-    base = configs[0][0]
-    print("\n| round | workers | wall s | runs/s | steady rows/s | wall ratio | steady ratio "
-          "| ceiling |")
-    print("|---|---|---|---|---|---|---|---|")
-    ratios: dict[str, list[tuple[float, float]]] = {c[0]: [] for c in configs[1:]}
-    for row in table:
-        ref = next(r for r in table if r["round"] == row["round"] and r["workers"] == base)
-        wall_r, steady_r = ref["wall"] / row["wall"], row["steady"] / ref["steady"]
+        trees = list(range(len(args.gwac)))
+        trees = trees[(k - 1) % len(trees):] + trees[:(k - 1) % len(trees)]
+        for i in trees:
+            for w in args.workers:
+                name = f"gwac {i + 1}, {w} workers" if multi else f"{w} workers"
+                print(f"round {k}, {name}:", flush=True)
+                got = one(args, w, args.out / (f"g{i + 1}-w{w}-r{k}" if multi
+                                               else f"w{w}-r{k}"), gwac=args.gwac[i])
+                if got["exit"]:
+                    return got["exit"]
+                table.append({"round": k, "tree": i, "workers": w, "ceiling": ceil, **got})
+    base = args.workers[0]
+    # each tree's worker counts against its own first count in the same round, and with
+    # several trees each tree against the first at the same count
+    print("\n| round | " + ("gwac | " if multi else "") + "workers | wall s | runs/s "
+          "| steady rows/s | wall ratio | steady ratio | ceiling |")
+    print("|---|" + ("---|" if multi else "") + "---|---|---|---|---|---|---|")
+    ratios: dict[str, list[tuple[float, float]]] = {}
+
+    def ratio(row: dict, ref: dict) -> tuple[float, float]:
+        return ref["wall"] / row["wall"], row["steady"] / ref["steady"]
+
+    for row in sorted(table, key=lambda r: (r["round"], r["tree"], args.workers.index(
+            r["workers"]))):
+        ref = next(r for r in table if r["round"] == row["round"] and r["tree"] == row["tree"]
+                   and r["workers"] == base)
+        wall_r, steady_r = ratio(row, ref)
+        tree = f"gwac {row['tree'] + 1}, " if multi else ""
         if row["workers"] != base:
-            ratios[row["workers"]].append((wall_r, steady_r))
-        ceil = f"{row['ceiling'][2]:.2f}" if row["ceiling"] else ""
-        print(f"| {row['round']} | {row['workers']} | {row['wall']:.1f} "
-              f"| {args.runs / row['wall']:.2f} | {row['steady']:.2f} | {wall_r:.2f} "
-              f"| {steady_r:.2f} | {ceil} |")
-    for w, rs in ratios.items():
+            ratios.setdefault(f"{tree}{row['workers']} workers against {base}", []).append(
+                (wall_r, steady_r))
+        if row["tree"]:
+            first = next(r for r in table if r["round"] == row["round"] and r["tree"] == 0
+                         and r["workers"] == row["workers"])
+            ratios.setdefault(f"gwac {row['tree'] + 1} against gwac 1, {row['workers']} "
+                              "workers", []).append(ratio(row, first))
+        ceil = f"{row['ceiling'][2]:.2f}" if row["ceiling"] and row is ref else ""
+        print(f"| {row['round']} | " + (f"{row['tree'] + 1} | " if multi else "")
+              + f"{row['workers']} | {row['wall']:.1f} | {args.runs / row['wall']:.2f} "
+              f"| {row['steady']:.2f} | {wall_r:.2f} | {steady_r:.2f} | {ceil} |")
+    for what, rs in ratios.items():
         steady_rs = [r[1] for r in rs if not math.isnan(r[1])]
-        print(f"{w} workers against {base}: whole command median "
+        print(f"{what}: whole command median "
               f"{statistics.median(r[0] for r in rs):.2f}x, steady median "
               + (f"{statistics.median(steady_rs):.2f}x" if steady_rs else "unknown")
               + f" over {len(rs)} rounds"
@@ -195,15 +213,18 @@ def one(args, workers: int, out: Path, gwac: str | None = None) -> dict:
     start = time.perf_counter()
     # the run in its own process group, which goes with this script: a stopped script must
     # not leave a client (and its cluster) writing the database behind it
-    child = subprocess.Popen([gwac or args.gwac[0], "bench", "run", str(exp_file), "--out", str(db),
-                              "--workers", str(workers), "--quiet"],
+    child = subprocess.Popen([gwac or args.gwac[0], "bench", "run", str(exp_file), "--out",
+                              str(db), "--workers", str(workers), "--quiet"],
                              start_new_session=True)
     proc = psutil.Process(child.pid)
     samples: list[tuple[float, float, int]] = []
     try:
         while child.poll() is None:
             samples.append((time.perf_counter() - start, _tree_rss(proc), _rows(db)))
-            time.sleep(args.sample)
+            try:  # (not a sleep: the wall time is the child's, not the sampling's)
+                child.wait(timeout=args.sample)
+            except subprocess.TimeoutExpired:
+                pass
     finally:
         if child.poll() is None:
             os.killpg(child.pid, signal.SIGTERM)

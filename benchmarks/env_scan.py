@@ -18,7 +18,7 @@ Usage::
         --json old.json
     .venv/bin/python benchmarks/env_scan.py --compare old.json new.json
     .venv/bin/python benchmarks/env_scan.py --seeds 5000 15000 --crowd 2 --json c2.json
-    .venv/bin/python benchmarks/env_scan.py --seeds 5000 15000 --only new.json --json lr.json
+    .venv/bin/python benchmarks/env_scan.py --only new.json --json lr.json
 
 ``--crowd N`` runs the same scenes with ``planner.dynamic.crowd: N`` (the crowd steering
 whenever N or more moving obstacles are in range); ``--only ROWS.json`` runs only the runs
@@ -104,7 +104,8 @@ def main(argv=None) -> int:
                     help="steer in a crowd of N or more in range (the scenes' "
                          "planner.dynamic.crowd; default theirs: never)")
     ap.add_argument("--only", metavar="ROWS.json",
-                    help="only the runs of this --json output that came to the last resort")
+                    help="only the runs of this --json output that came to the last resort "
+                         "(instead of --seeds)")
     ap.add_argument("--json", help="write the rows here")
     ap.add_argument("--compare", nargs=2, metavar=("OLD", "NEW"),
                     help="compare two --json outputs (no runs)")
@@ -119,14 +120,23 @@ def main(argv=None) -> int:
         print(summary(b))
         print(compare(a, b))
         return 0
+    if args.crowd is not None and args.crowd < 1:
+        ap.error("--crowd: must be >= 1")
     jobs = [(kind, s, args.crowd) for s in range(*args.seeds) for kind in ("env1", "env2")]
-    if args.only:
+    if args.only:  # its runs that came to the last resort, whatever --seeds says
         try:
-            keep = {k for k, r in json.load(open(args.only)).items() if r["last_resort"]}
-        except (OSError, ValueError, KeyError, AttributeError) as exc:
-            print(f"env_scan: --only {args.only}: {exc}", file=sys.stderr)
+            with open(args.only) as f:
+                keep = sorted((k for k, r in json.load(f).items() if r["last_resort"]),
+                              key=_order)
+        except (OSError, ValueError, KeyError, AttributeError, TypeError) as exc:
+            print(f"env_scan: --only {args.only}: not an env_scan --json output ({exc})",
+                  file=sys.stderr)
             return 2
-        jobs = [j for j in jobs if f"{j[0]}-{j[1]}" in keep]
+        if not keep:
+            print(f"env_scan: --only {args.only}: no run came to the last resort",
+                  file=sys.stderr)
+            return 2
+        jobs = [(*_order(k), args.crowd) for k in keep]  # _order: (kind, seed)
     rows: dict = {}
     t0 = time.perf_counter()
     with Pool(args.workers) as pool:

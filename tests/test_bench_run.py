@@ -17,15 +17,9 @@ import pytest
 
 from gwac import plan, simulate
 from gwac.bench import adapters as adapters_mod
-from gwac.bench import experiment_from_dict, load_experiment
+from gwac.bench import experiment_from_dict, load_experiment, runner
 from gwac.bench.adapters import adapter_for, plan_exact, plan_ga, simulate_strategy, skip_reason
-from gwac.bench.runner import (
-    CLUSTER_CONFIG,
-    INSTALL_HINT,
-    _client,
-    execute_run,
-    run_experiment,
-)
+from gwac.bench.runner import CLUSTER_CONFIG, INSTALL_HINT, execute_run, run_experiment
 from gwac.cli import main
 from gwac.evaluation import time_optimal_arrival
 from gwac.maps.generate import generate_scene
@@ -274,7 +268,6 @@ class _FakeDistributed:
 
 
 def test_at_most_a_few_runs_per_worker_are_in_flight(tmp_path):
-    from gwac.bench import runner
 
     exp = experiment_from_dict({"experiment": "t", "scenes": [
         {"generate": "env1", "seeds": list(range(40))}], "runs": [{"planner": "gwac-exact"}]})
@@ -290,7 +283,6 @@ def test_at_most_a_few_runs_per_worker_are_in_flight(tmp_path):
 
 @pytest.mark.parametrize("culprit", [None, 37])
 def test_a_large_experiment_goes_in_batches_and_a_lost_batch_run_by_run(tmp_path, culprit):
-    from gwac.bench import runner
 
     n = 200
     exp = experiment_from_dict({"experiment": "t", "scenes": [
@@ -316,7 +308,6 @@ def test_a_large_experiment_goes_in_batches_and_a_lost_batch_run_by_run(tmp_path
 
 
 def test_a_progress_bar_counts_the_rows(tmp_path):
-    from gwac.bench import runner
 
     calls = []
 
@@ -344,7 +335,6 @@ def test_a_progress_bar_counts_the_rows(tmp_path):
 
 
 def test_rows_that_came_back_are_kept_when_the_experiment_is_stopped(tmp_path):
-    from gwac.bench import runner
 
     exp = experiment_from_dict({"experiment": "t", "scenes": [
         {"generate": "env1", "seeds": list(range(10))}], "runs": [{"planner": "gwac-exact"}]})
@@ -443,20 +433,27 @@ def _worker_settings():
     return {k: dask.config.get(k) for k in CLUSTER_CONFIG}
 
 
-def test_the_local_cluster_runs_with_its_quiet_settings_and_leaves_ours_alone():
-    distributed = pytest.importorskip("distributed")
-    import dask
-
-    before = {k: dask.config.get(k) for k in CLUSTER_CONFIG}
+def test_the_cluster_runs_with_its_quiet_settings_also_after_a_restart(tmp_path, monkeypatch):
+    pytest.importorskip("distributed")
+    before = _worker_settings()
     assert before["distributed.worker.profile.enabled"] is True  # Dask's default
-    client, cluster = _client(distributed, 1, None)
-    try:
-        (got,) = client.run(_worker_settings).values()
-    finally:
-        client.close()
-        cluster.close()
-    assert got == CLUSTER_CONFIG  # the worker process has them
-    assert {k: dask.config.get(k) for k in CLUSTER_CONFIG} == before  # this process not
+    seen = []
+    real = runner._client
+
+    def watching(*args):  # the cluster run_experiment makes, its worker asked twice
+        client, cluster = real(*args)
+        seen.extend(client.run(_worker_settings).values())
+        client.restart()  # the nanny starts a new worker process
+        seen.extend(client.run(_worker_settings).values())
+        return client, cluster
+
+    monkeypatch.setattr(runner, "_client", watching)
+    exp = experiment_from_dict({"experiment": "q", "scenes": [
+        {"generate": "env1", "seeds": [0]}], "runs": [{"planner": "gwac-exact"}]})
+    summary = run_experiment(exp, tmp_path / "r.db", workers=1, log=None)
+    assert summary.done == ["env1-s0/gwac-exact"]
+    assert seen == [CLUSTER_CONFIG, CLUSTER_CONFIG]
+    assert _worker_settings() == before  # and this process's settings are as they were
 
 
 def test_resume_runs_nothing_that_is_already_there(ran):

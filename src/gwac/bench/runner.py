@@ -25,6 +25,7 @@ Examples
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import pickle
@@ -214,11 +215,12 @@ def _import_distributed():
     return distributed
 
 
-#: Dask settings of the cluster ``gwac bench run`` starts (and of its client): its
-#: housekeeping less often, and no statistical profiler in the workers (a thread sampling
-#: every 10 ms, for the dashboard, which is off). An idle local cluster of 2 workers took
-#: 2.3-2.9 s of CPU per 20 s with Dask's defaults and 0.4 s with these; on a machine whose
-#: every core runs a worker, that CPU is taken from the runs.
+#: Dask settings in force while ``gwac bench run`` has its cluster and client (a worker
+#: that its nanny restarts gets them too): no 10 ms stack sampling in the workers (for the
+#: dashboard's profile; the dashboard is off), and the cluster's housekeeping less often,
+#: the memory monitor too (it checks a worker's memory every 1 s instead of 100 ms; the
+#: runs' own memory is in their forked children). On a machine whose every core runs a
+#: worker, the CPU this saves goes to the runs (docs/bench.md, "Running an experiment").
 CLUSTER_CONFIG = {
     "distributed.worker.profile.enabled": False,
     "distributed.admin.tick.interval": "1s",
@@ -229,13 +231,6 @@ CLUSTER_CONFIG = {
 
 def _client(distributed, workers: int | None, scheduler: str | None):
     """A client of ``scheduler``, or of a new local cluster (returned too, to close)."""
-    import dask
-
-    with dask.config.set(CLUSTER_CONFIG):  # read as the cluster and the client start
-        return _connect(distributed, workers, scheduler)
-
-
-def _connect(distributed, workers: int | None, scheduler: str | None):
     if scheduler is not None:
         try:
             return distributed.Client(scheduler, timeout="20s"), None
@@ -403,6 +398,19 @@ def _n_workers(client, workers: int | None) -> int:
 
 def _dispatch(distributed, experiment, db, todo, workers, scheduler, log, on_row,
               summary, progress) -> None:
+    try:
+        import dask
+    except ImportError:  # nothing to set (a stand-in for distributed)
+        settings = contextlib.nullcontext()
+    else:  # for the cluster's whole life: a worker its nanny restarts reads them again
+        settings = dask.config.set(CLUSTER_CONFIG)
+    with settings:
+        _dispatch_on(distributed, experiment, db, todo, workers, scheduler, log, on_row,
+                     summary, progress)
+
+
+def _dispatch_on(distributed, experiment, db, todo, workers, scheduler, log, on_row,
+                 summary, progress) -> None:
     client, cluster = _client(distributed, workers, scheduler)
     bar = None if progress is None else progress(len(todo), experiment.name)
     try:
