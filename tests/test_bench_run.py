@@ -268,7 +268,6 @@ class _FakeDistributed:
 
 
 def test_at_most_a_few_runs_per_worker_are_in_flight(tmp_path):
-
     exp = experiment_from_dict({"experiment": "t", "scenes": [
         {"generate": "env1", "seeds": list(range(40))}], "runs": [{"planner": "gwac-exact"}]})
     fake = _FakeDistributed()
@@ -283,7 +282,6 @@ def test_at_most_a_few_runs_per_worker_are_in_flight(tmp_path):
 
 @pytest.mark.parametrize("culprit", [None, 37])
 def test_a_large_experiment_goes_in_batches_and_a_lost_batch_run_by_run(tmp_path, culprit):
-
     n = 200
     exp = experiment_from_dict({"experiment": "t", "scenes": [
         {"generate": "env1", "seeds": list(range(n))}], "runs": [{"planner": "gwac-exact"}]})
@@ -308,7 +306,6 @@ def test_a_large_experiment_goes_in_batches_and_a_lost_batch_run_by_run(tmp_path
 
 
 def test_a_progress_bar_counts_the_rows(tmp_path):
-
     calls = []
 
     class Bar:
@@ -335,7 +332,6 @@ def test_a_progress_bar_counts_the_rows(tmp_path):
 
 
 def test_rows_that_came_back_are_kept_when_the_experiment_is_stopped(tmp_path):
-
     exp = experiment_from_dict({"experiment": "t", "scenes": [
         {"generate": "env1", "seeds": list(range(10))}], "runs": [{"planner": "gwac-exact"}]})
     seen = []
