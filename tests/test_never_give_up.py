@@ -134,6 +134,35 @@ def test_a_closing_pocket_beside_a_standing_obstacle_is_left_on_the_fine_grid():
     _left_by_an_evade("env1-seed15425.yaml")
 
 
+def _swinging_scene(crowd, timeout_s: float | None) -> gwac.Scenario:
+    scn = gwac.load_scenario(DATA / "online" / "env1-seed166-crowd2.yaml")
+    dyn = scn.planner.dynamic.model_copy(update={"crowd": crowd, "timeout_s": timeout_s})
+    return scn.model_copy(update={"planner": scn.planner.model_copy(update={"dynamic": dyn})})
+
+
+def test_the_crowd_steering_does_not_swing_past_a_vertex_for_good():
+    # env1-like seed 166 with crowd: 2 (frozen), one of the 6 timeouts of
+    # `env_scan.py --seeds 0 1000 --crowd 2` in 0.12.1, all of this kind: from t = 45 s the
+    # robot moved at 2.2 m/s between two points 0.22 m apart with its route's next vertex
+    # between them, until the time-out, without an event. A move that passes beside the
+    # vertex no longer gets the credit of one that gets there (0.12.2). The W/A C rules
+    # arrive after 92 s; 200 s is time enough.
+    scn = _swinging_scene(2, 200.0)
+    run = gwac.simulate(scn, method="exact")
+    assert run.status is RunStatus.REACHED and _ends_at_goal(run, scn)
+    assert run.audit.ok, run.audit.violations
+    assert EventKind.CROWD in _kinds(run)  # it did steer
+
+
+def test_the_swinging_scene_is_reached_by_the_paper_rules():
+    # the same scene without the crowd steering (and the generated scene's own time-out):
+    # the W/A C rules reach the goal
+    scn = _swinging_scene("never", None)
+    run = gwac.simulate(scn, method="exact")
+    assert run.status is RunStatus.REACHED and _ends_at_goal(run, scn)
+    assert run.audit.ok, run.audit.violations
+
+
 def _crowd(seed: int, n: int) -> gwac.Scenario:
     """A small random crowd crossing the robot's way (hexagon people, legs of 0.4 s)."""
     rng = np.random.default_rng(seed)

@@ -634,7 +634,16 @@ class VOStrategy:
         # progress: the component along the direction to the target, capped at cruise speed;
         # a move that does not stop at the target gets no credit for passing it
         cap = np.where(aim, ctx.speed, min(ctx.speed, dist / T))
-        progress = np.round(np.minimum(V @ u, cap), 9)
+        along = V @ u
+        progress = np.minimum(along, cap)
+        # nor for passing beside it: one that could get to it within the period is credited
+        # with how much nearer to it it ends (else it swings past the target and back)
+        past = ~aim & (sp * T > dist)
+        if past.any():
+            end = pos + V[past] * T - target
+            progress[past] = np.minimum((dist - np.hypot(end[:, 0], end[:, 1])) / T,
+                                        cap[past])
+        progress = np.round(progress, 9)
         some_free = bool(free.any())
         cand = np.flatnonzero(free if some_free else static_ok)
         # without a free one: the latest first contact, counted in whole sensing periods (a
