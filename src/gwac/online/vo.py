@@ -36,7 +36,9 @@ stand join the static ones), and tries again after another ``trap_wait`` if that
 
 Among the free candidates the robot takes the one that makes most *progress* towards the
 target -- the velocity's component along the direction to the target, capped at the cruise
-speed (a move that does not stop at the target gets no credit for passing it) --, the
+speed (a move that does not stop at the target gets no credit for passing it; one not aimed
+at the target that could get to it within the period, how much nearer to it it ends, since
+0.12.2) --, the
 slower one on a tie (then the one nearest the last velocity, so that of two mirror images it
 keeps the side it took). When none is free it takes the one whose first predicted contact is
 latest (an ``evade`` decision); against an obstacle that already holds the robot, the
