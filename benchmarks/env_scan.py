@@ -48,9 +48,7 @@ def _one(job: tuple[str, int, int | None]) -> tuple[str, dict]:
     kind, seed, crowd = job
     scn = generate_scene(kind, seed=seed)
     if crowd is not None:  # as `planner: {dynamic: {crowd: N}}` in the scene file
-        dyn = scn.planner.dynamic.model_copy(update={"crowd": crowd})
-        scn = scn.model_copy(update={"planner": scn.planner.model_copy(
-            update={"dynamic": dyn})})
+        scn = scn.with_planner(dynamic=scn.planner.dynamic.model_copy(update={"crowd": crowd}))
     run = gwac.simulate(scn, method="exact")
     traj = np.ascontiguousarray(run.trajectory)
     return f"{kind}-{seed}", {

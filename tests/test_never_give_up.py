@@ -136,8 +136,8 @@ def test_a_closing_pocket_beside_a_standing_obstacle_is_left_on_the_fine_grid():
 
 def _swinging_scene(crowd, timeout_s: float | None) -> gwac.Scenario:
     scn = gwac.load_scenario(DATA / "online" / "env1-seed166-crowd2.yaml")
-    dyn = scn.planner.dynamic.model_copy(update={"crowd": crowd, "timeout_s": timeout_s})
-    return scn.model_copy(update={"planner": scn.planner.model_copy(update={"dynamic": dyn})})
+    return scn.with_planner(dynamic=scn.planner.dynamic.model_copy(
+        update={"crowd": crowd, "timeout_s": timeout_s}))
 
 
 def test_the_crowd_steering_does_not_swing_past_a_vertex_for_good():

@@ -25,7 +25,6 @@ Examples
 
 from __future__ import annotations
 
-import contextlib
 import math
 import os
 import pickle
@@ -326,8 +325,12 @@ def run_experiment(experiment, out: str | Path, *, workers: int | None = None,
             if reason is not None:
                 _say(log, reason)
         if todo:
-            _dispatch(distributed, experiment, db, todo, workers, scheduler, log, on_row,
-                      summary, progress)
+            import dask  # (installed with distributed)
+
+            # for the cluster's whole life: a worker its nanny restarts reads them again
+            with dask.config.set(CLUSTER_CONFIG):
+                _dispatch(distributed, experiment, db, todo, workers, scheduler, log,
+                          on_row, summary, progress)
         db.finish()
     return summary
 
@@ -398,19 +401,6 @@ def _n_workers(client, workers: int | None) -> int:
 
 def _dispatch(distributed, experiment, db, todo, workers, scheduler, log, on_row,
               summary, progress) -> None:
-    try:
-        import dask
-    except ImportError:  # nothing to set (a stand-in for distributed)
-        settings = contextlib.nullcontext()
-    else:  # for the cluster's whole life: a worker its nanny restarts reads them again
-        settings = dask.config.set(CLUSTER_CONFIG)
-    with settings:
-        _dispatch_on(distributed, experiment, db, todo, workers, scheduler, log, on_row,
-                     summary, progress)
-
-
-def _dispatch_on(distributed, experiment, db, todo, workers, scheduler, log, on_row,
-                 summary, progress) -> None:
     client, cluster = _client(distributed, workers, scheduler)
     bar = None if progress is None else progress(len(todo), experiment.name)
     try:

@@ -422,7 +422,7 @@ def _first_step(ctx, reach, X, Y, pos, t0, t1, obs, hulls, keep) -> np.ndarray:
     move = float(np.max(np.hypot(*(C - pos).T)))
     if obs:
         q, v, ts = motion_arrays(obs)
-        qa = q + v * (t0 - ts)[:, None]                         # predicted at t0, t1
+        qa = q + v * (t0 - ts)[:, None]                         # predicted at t0
         rad = np.array([_radius(b.shape) for b in obs])
         sp = np.array([b.speed for b in obs])
         far = np.hypot(*(qa - pos).T) - rad - move - sp * (t1 - t0)

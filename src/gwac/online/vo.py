@@ -636,8 +636,7 @@ class VOStrategy:
         # progress: the component along the direction to the target, capped at cruise speed;
         # a move that does not stop at the target gets no credit for passing it
         cap = np.where(aim, ctx.speed, min(ctx.speed, dist / T))
-        along = V @ u
-        progress = np.minimum(along, cap)
+        progress = np.minimum(V @ u, cap)
         # nor for passing beside it: one that could get to it within the period is credited
         # with how much nearer to it it ends (else it swings past the target and back)
         past = ~aim & (sp * T > dist)
