@@ -163,8 +163,8 @@ def test_the_second_prediction_is_an_option():
     assert GwacStrategy(ctx, crowd=None)._second is None  # no crowd, no steering
 
 
-@pytest.mark.parametrize("seed,name", [(0, "groups-s0-c4-t22-across"),
-                                       (2, "groups-s2-c4-t46-across")])
+@pytest.mark.parametrize("seed,name", [(0, "groups-s0-c6-t34-along"),
+                                       (2, "groups-s2-c7-t22-across")])
 def test_predicting_jittering_people_twice_keeps_their_margins(seed, name):
     scn = _benchmark_scene(seed, name)
     runs, used = {}, {}

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from gwac.online.kinds import EventKind
 from gwac.online.route import Sensed
-from gwac.online.sensing import _World
+from gwac.online.sensing import SNAP_S, _World
 from gwac.scenario import scenario_from_dict
 from gwac.scenario.motion import track_of
 
@@ -56,10 +56,11 @@ class _RefWorld:
 
     def true_state(self, k, ts):
         tr = self.tracks[k]
-        idx = np.clip(np.searchsorted(tr.t0, ts, side="right") - 1, 0, len(tr.t0) - 1)
+        tq = ts + SNAP_S  # a piece start, appearance or disappearance this close: at t
+        idx = np.clip(np.searchsorted(tr.t0, tq, side="right") - 1, 0, len(tr.t0) - 1)
         dt = np.maximum(ts - tr.t0[idx], 0.0)
         pos = tr.p0[idx] + tr.v[idx] * dt[:, None]
-        return pos, tr.v[idx], (ts >= tr.appear) & (ts < self.disappear[k])
+        return pos, tr.v[idx], (tq >= tr.appear) & (tq < self.disappear[k])
 
     def view(self, ts, robot):
         out = []
@@ -291,6 +292,32 @@ def test_appear_and_disappear_bounds():
     brief = _World(_one(SQUARE, [1, 0], [], appear=1.02, disappear=1.08))
     ts = np.arange(1, 40) * 0.1
     assert brief.first_change(ts, np.zeros((len(ts), 2))) == -1
+
+
+def test_a_leg_that_starts_at_a_sensing_instant_is_sensed_there_despite_rounding():
+    # 37 legs of 0.4 s end at 14.800000000000008 s (rounding), the sensing instant 148 x 0.1
+    # is 14.8: the person takes its new velocity then, and the robot sees it then, as it
+    # does when the times are equal (it saw the old one for a whole sensing period)
+    legs = [{"velocity": [0.5, 0.0], "duration": 0.4}] * 37 + [
+        {"velocity": [0.0, -1.0], "duration": 0.4}]
+    scn = _one(SQUARE, [0, 0], legs, appear=0.0)
+    knot = track_of(scn.dynamic_obstacles[0]).t0[37]
+    t = 148 * 0.1
+    assert t < knot < t + 1e-12  # the rounding this is about
+    w = _World(scn)
+    _, vel, exists = w.true_state(0, np.array([t - 0.05, t, t + 0.05]))
+    assert vel.tolist() == [[0.5, 0.0], [0.0, -1.0], [0.0, -1.0]]
+    assert exists.all()
+    robot = np.array([7.4, 1.0])  # beside the person (at x = 7.4 then)
+    w.sense(t - 0.1, robot)
+    assert w.known[0].v.tolist() == [0.5, 0.0]
+    assert w.first_change(np.array([t]), robot[None, :]) == 0  # news at the instant
+    w.sense(t, robot)
+    assert w.known[0].v.tolist() == [0.0, -1.0]
+    # one that appears just after a sensing instant (by rounding) is seen there too
+    late = _World(_one(SQUARE, [1, 0], [], appear=knot, disappear=knot + 1.0))
+    near, _, _ = late.view_all(np.array([t - 0.1, t]), np.zeros((2, 2)))
+    assert near[:, 0].tolist() == [False, True]
 
 
 def test_a_known_obstacle_is_forgotten_when_its_predicted_place_is_seen_empty():

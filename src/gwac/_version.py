@@ -1,3 +1,3 @@
 """The package version (kept apart so that ``gwac --version`` imports nothing heavy)."""
 
-__version__ = "0.12.2"
+__version__ = "0.13.0"

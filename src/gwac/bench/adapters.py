@@ -303,8 +303,7 @@ def simulate_strategy(scn: Scenario, config, seed: int | None,
     from ..online.simulate import simulate
 
     if config.dynamic is not None:
-        scn = scn.model_copy(update={"planner": scn.planner.model_copy(
-            update={"dynamic": config.dynamic})})
+        scn = scn.with_planner(dynamic=config.dynamic)
     started = time.perf_counter()
     problem = prepare(scn)
     glob, optimum, failed = _global(problem, config, seed, time_limit_s, started)

@@ -30,6 +30,11 @@ from .route import Sensed
 #: instants examined per batch by :meth:`_World.first_change` (it stops at the first batch
 #: with news); the last size repeats
 _BATCHES = (4, 16, 64, 256)
+#: Seconds: a piece start, an appearance or a disappearance this little after a sensing
+#: instant counts as at it. Times summed from legs (37 of 0.4 s end at 14.800000000000008)
+#: and sensing instants (148 x 0.1 = 14.8) differ by rounding errors, which decided whether
+#: the robot saw a person's new velocity at the instant it took it, or one period later.
+SNAP_S = 1e-9
 
 
 def _dist_to_polygons(R: np.ndarray, Pk: np.ndarray, shape: np.ndarray) -> np.ndarray:
@@ -140,21 +145,23 @@ class _World:
         -------
         pos, vel : numpy.ndarray, shape (n, 2)
         exists : numpy.ndarray of bool, shape (n,)
-            ``appear <= t < disappear``.
+            ``appear <= t < disappear``. Here and for the piece in force, a time less than
+            :data:`SNAP_S` before another counts as equal to it.
         """
         pos, vel, exists = self._states(np.asarray(ts, dtype=float), np.array([k]))
         return pos[:, 0], vel[:, 0], exists[:, 0]
 
     def _states(self, ts: np.ndarray, ks: np.ndarray):
         """Positions, velocities (n, g, 2) and existence (n, g) of obstacles ``ks`` at ``ts``."""
-        rq = np.searchsorted(self._U, ts, side="right")  # how many piece starts are <= t
+        ts_snap = ts + SNAP_S
+        rq = np.searchsorted(self._U, ts_snap, side="right")  # how many piece starts are <= t
         q = ks[None, :] * self._M + rq[:, None]
         g = np.searchsorted(self._keys, q, side="left") - 1  # last piece starting <= t
         g = np.clip(g, self._first[ks][None, :], self._last[ks][None, :])
         dt = np.maximum(ts[:, None] - self._T0[g], 0.0)
         vel = self._V[g]
         pos = self._P0[g] + vel * dt[..., None]
-        t = ts[:, None]
+        t = ts_snap[:, None]
         exists = (t >= self._appear[ks][None, :]) & (t < self._disappear[ks][None, :])
         return pos, vel, exists
 
@@ -277,7 +284,7 @@ class _World:
         if n == 0 or self._K == 0:
             return -1
         iv, has, kv = self._mirrors()
-        alive = (self._appear <= ts[-1]) & (self._disappear > ts[0])
+        alive = (self._appear <= ts[-1] + SNAP_S) & (self._disappear > ts[0] + SNAP_S)
         ks = np.flatnonzero(alive | iv | has)
         if len(ks) == 0:
             return -1
