@@ -318,6 +318,11 @@ def test_a_leg_that_starts_at_a_sensing_instant_is_sensed_there_despite_rounding
     late = _World(_one(SQUARE, [1, 0], [], appear=knot, disappear=knot + 1.0))
     near, _, _ = late.view_all(np.array([t - 0.1, t]), np.zeros((2, 2)))
     assert near[:, 0].tolist() == [False, True]
+    assert late.first_change(np.array([t]), np.zeros((1, 2))) == 0  # news there too
+    # and one that disappears just after a sensing instant is gone there
+    gone = _World(_one(SQUARE, [1, 0], [], appear=0.0, disappear=knot))
+    near, _, _ = gone.view_all(np.array([t - 0.1, t]), np.zeros((2, 2)))
+    assert near[:, 0].tolist() == [True, False]
 
 
 def test_a_known_obstacle_is_forgotten_when_its_predicted_place_is_seen_empty():

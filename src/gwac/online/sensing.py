@@ -3,20 +3,21 @@
 
 Vectorised over the obstacles: all tracks' pieces are packed into arrays once (per-obstacle
 offsets), the piece in force at every (instant, obstacle) is found with one ``searchsorted``
-over integer keys (exact: times are compared through their rank among the pieces' start
-times, no arithmetic on them), and the distance test uses each shape's bounding circle around
-its reference point: only the pairs whose circle straddles the sensor range get the exact
-polygon distance (the same arithmetic as a per-obstacle computation, batched per vertex count).
+over integer keys (times are compared through their rank among the pieces' start times,
+after adding :data:`SNAP_S` to the instants), and the distance test uses each shape's
+bounding circle around its reference point: only the pairs whose circle straddles the sensor
+range get the exact polygon distance (the same arithmetic as a per-obstacle computation,
+batched per vertex count).
 
-An obstacle exists for ``appear <= t < disappear``. One that is in view at a sensing and gone
-at the next (it disappeared, or left the range and disappeared before that sensing) is
-forgotten: removed from :attr:`_World.known`. One that disappears out of view stays known (the
-robot cannot tell) until the place where the robot predicts it comes into view: a known
-obstacle out of view whose predicted shape (its last sensed velocity kept) is within range at
-a sensing is forgotten too, since the robot sees that place empty (it disappeared, or it
-turned or stopped out of view; it is detected again when it comes into view). Without that, a
-person who stood still, walked out of view and left the scene stayed known standing there,
-and could cover the goal for good.
+An obstacle exists for ``appear <= t + SNAP_S < disappear``. One that is in view at a
+sensing and gone at the next (it disappeared, or left the range and disappeared before that
+sensing) is forgotten: removed from :attr:`_World.known`. One that disappears out of view
+stays known (the robot cannot tell) until the place where the robot predicts it comes into
+view: a known obstacle out of view whose predicted shape (its last sensed velocity kept) is
+within range at a sensing is forgotten too, since the robot sees that place empty (it
+disappeared, or it turned or stopped out of view; it is detected again when it comes into
+view). Without that, a person who stood still, walked out of view and left the scene stayed
+known standing there, and could cover the goal for good.
 """
 
 from __future__ import annotations
@@ -30,10 +31,11 @@ from .route import Sensed
 #: instants examined per batch by :meth:`_World.first_change` (it stops at the first batch
 #: with news); the last size repeats
 _BATCHES = (4, 16, 64, 256)
-#: Seconds: a piece start, an appearance or a disappearance this little after a sensing
-#: instant counts as at it. Times summed from legs (37 of 0.4 s end at 14.800000000000008)
-#: and sensing instants (148 x 0.1 = 14.8) differ by rounding errors, which decided whether
-#: the robot saw a person's new velocity at the instant it took it, or one period later.
+#: Seconds: a piece start, an appearance or a disappearance at most this long after a
+#: sensing instant counts as at it. Times summed from legs (37 of 0.4 s end at
+#: 14.800000000000008) and sensing instants (148 x 0.1 = 14.8) differ by rounding errors,
+#: which decided whether the robot saw a person's new velocity at the instant it took it,
+#: or one period later.
 SNAP_S = 1e-9
 
 
@@ -145,7 +147,7 @@ class _World:
         -------
         pos, vel : numpy.ndarray, shape (n, 2)
         exists : numpy.ndarray of bool, shape (n,)
-            ``appear <= t < disappear``. Here and for the piece in force, a time less than
+            ``appear <= t < disappear``. Here and for the piece in force, a time at most
             :data:`SNAP_S` before another counts as equal to it.
         """
         pos, vel, exists = self._states(np.asarray(ts, dtype=float), np.array([k]))
@@ -154,9 +156,9 @@ class _World:
     def _states(self, ts: np.ndarray, ks: np.ndarray):
         """Positions, velocities (n, g, 2) and existence (n, g) of obstacles ``ks`` at ``ts``."""
         ts_snap = ts + SNAP_S
-        rq = np.searchsorted(self._U, ts_snap, side="right")  # how many piece starts are <= t
+        rq = np.searchsorted(self._U, ts_snap, side="right")  # piece starts <= t + SNAP_S
         q = ks[None, :] * self._M + rq[:, None]
-        g = np.searchsorted(self._keys, q, side="left") - 1  # last piece starting <= t
+        g = np.searchsorted(self._keys, q, side="left") - 1  # the last of them
         g = np.clip(g, self._first[ks][None, :], self._last[ks][None, :])
         dt = np.maximum(ts[:, None] - self._T0[g], 0.0)
         vel = self._V[g]
