@@ -161,22 +161,21 @@ def main(argv: list[str] | None = None) -> int:
           "| steady rows/s | wall ratio | steady ratio | ceiling |")
     print("|---|" + ("---|" if multi else "") + "---|---|---|---|---|---|---|")
     ratios: dict[str, list[tuple[float, float]]] = {}
+    at = {(r["round"], r["tree"], r["workers"]): r for r in table}
 
     def ratio(row: dict, ref: dict) -> tuple[float, float]:
         return ref["wall"] / row["wall"], row["steady"] / ref["steady"]
 
     for row in sorted(table, key=lambda r: (r["round"], r["tree"], args.workers.index(
             r["workers"]))):
-        ref = next(r for r in table if r["round"] == row["round"] and r["tree"] == row["tree"]
-                   and r["workers"] == base)
+        ref = at[row["round"], row["tree"], base]
         wall_r, steady_r = ratio(row, ref)
         tree = f"gwac {row['tree'] + 1}, " if multi else ""
         if row["workers"] != base:
             ratios.setdefault(f"{tree}{row['workers']} workers against {base}", []).append(
                 (wall_r, steady_r))
         if row["tree"]:
-            first = next(r for r in table if r["round"] == row["round"] and r["tree"] == 0
-                         and r["workers"] == row["workers"])
+            first = at[row["round"], 0, row["workers"]]
             ratios.setdefault(f"gwac {row['tree'] + 1} against gwac 1, {row['workers']} "
                               "workers", []).append(ratio(row, first))
         ceil = f"{row['ceiling'][2]:.2f}" if row["ceiling"] and row is ref else ""

@@ -120,7 +120,6 @@ def main(argv=None) -> int:
         return 0
     if args.crowd is not None and args.crowd < 1:
         ap.error("--crowd: must be >= 1")
-    jobs = [(kind, s, args.crowd) for s in range(*args.seeds) for kind in ("env1", "env2")]
     if args.only:  # its runs that came to the last resort, whatever --seeds says
         try:
             with open(args.only) as f:
@@ -135,6 +134,8 @@ def main(argv=None) -> int:
                   file=sys.stderr)
             return 2
         jobs = [(*_order(k), args.crowd) for k in keep]  # _order: (kind, seed)
+    else:
+        jobs = [(kind, s, args.crowd) for s in range(*args.seeds) for kind in ("env1", "env2")]
     rows: dict = {}
     t0 = time.perf_counter()
     with Pool(args.workers) as pool:
